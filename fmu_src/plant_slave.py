@@ -1,0 +1,86 @@
+"""FTLMPlant: the flexible two-link manipulator as an FMI 2.0 co-simulation slave.
+
+A thin adapter: the physics is :class:`ftlm_plant.Plant`; this file maps FMI
+variables to it. Parameters, their units and descriptions come from the
+fields of :class:`ftlm_plant.PlantParameters`, so the FMU and the package
+cannot drift apart.
+"""
+import dataclasses
+
+from fmi_adapter import AdapterSlave, Variable
+
+from ftlm_plant import Plant, PlantParameters, parameters_from_dict
+
+
+def _parameter_rows():
+    rows = []
+    for field in dataclasses.fields(PlantParameters):
+        kind = {bool: "Boolean", int: "Integer"}.get(type(field.default), "Real")
+        description = f"{field.metadata['description']} (default: {field.metadata['source']})"
+        rows.append(Variable(field.name, "parameter", field.metadata["unit"], description, field.default, kind))
+    return tuple(rows)
+
+
+# (name, unit, description) of the outputs, in the order they are written.
+_OUTPUTS = (
+    ("theta1", "rad", "hub angle of motor 1"),
+    ("theta2", "rad", "hub angle of motor 2, relative to the tip of link 1"),
+    ("dtheta1", "rad/s", "hub angular velocity of motor 1"),
+    ("dtheta2", "rad/s", "hub angular velocity of motor 2 (relative)"),
+    ("alpha1", "rad", "deflection of link 1 with respect to hub 1"),
+    ("alpha2", "rad", "deflection of link 2 with respect to hub 2"),
+    ("dalpha1", "rad/s", "deflection rate of link 1"),
+    ("dalpha2", "rad/s", "deflection rate of link 2"),
+    ("tau1_applied", "N.m", "joint 1 torque after saturation and deadzone (held over the last step)"),
+    ("tau2_applied", "N.m", "joint 2 torque after saturation and deadzone (held over the last step)"),
+    ("tip_x", "m", "x of the tip of link 2 in the base frame"),
+    ("tip_y", "m", "y of the tip of link 2 in the base frame"),
+)
+
+
+class FTLMPlant(AdapterSlave):
+    """Flexible two-link manipulator (two hubs, two torsionally flexible links, input deadzone)."""
+
+    description = (
+        "Flexible two-link manipulator: hubs, torsionally flexible links and per-joint input "
+        "deadzone (paper eq. 1-2, Table 1 and vendor rig data); RK4 with internal substeps."
+    )
+    feedthrough = False  # outputs are states: they do not depend on tau at the same instant
+    interface = (
+        Variable("tau1", "input", "N.m", "commanded joint 1 torque, before the deadzone"),
+        Variable("tau2", "input", "N.m", "commanded joint 2 torque, before the deadzone"),
+        *(Variable(name, "output", unit, text) for name, unit, text in _OUTPUTS),
+        *_parameter_rows(),
+    )
+
+    def configure(self, parameters):
+        self.plant = Plant(parameters_from_dict(parameters))
+        self.tau_refs = (self.index["tau1"], self.index["tau2"])
+        self.output_slots = [self.index[name] for name, _, _ in _OUTPUTS]
+
+    def compute_outputs(self):
+        theta1, alpha1, theta2, alpha2, dtheta1, dalpha1, dtheta2, dalpha2 = self.plant.state
+        applied1, applied2 = self.plant.applied_torques
+        tip_x, tip_y = self.plant.tip_position()
+        values = (theta1, theta2, dtheta1, dtheta2, alpha1, alpha2, dalpha1, dalpha2,
+                  applied1, applied2, tip_x, tip_y)
+        store = self.values
+        for slot, value in zip(self.output_slots, values):
+            store[slot] = value
+
+    def advance(self, time, step_size):
+        store = self.values
+        self.plant.step(store[self.tau_refs[0]], store[self.tau_refs[1]], step_size)
+        if not all(map(_finite, self.plant.state)):
+            return "the plant state became non-finite (diverged)"
+        return None
+
+    def package_state(self):
+        return self.plant.get_state()
+
+    def restore_package_state(self, state):
+        self.plant.set_state(state)
+
+
+def _finite(value):
+    return value - value == 0.0

@@ -1,0 +1,18 @@
+"""Shared fixtures: our FMUs, built once per test session."""
+import pytest
+
+from fmu_src.build import build_fmu
+
+
+@pytest.fixture(scope="session")
+def built_fmu(tmp_path_factory):
+    """``built_fmu(model)`` -> path of that FMU, built on first use."""
+    out_dir = tmp_path_factory.mktemp("fmus")
+    cache = {}
+
+    def get(model):
+        if model not in cache:
+            cache[model] = build_fmu(model, out_dir)
+        return cache[model]
+
+    return get

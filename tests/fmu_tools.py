@@ -1,0 +1,70 @@
+"""Open an FMU through fmpy with its log messages captured (test helper)."""
+import ctypes
+
+from fmpy import extract, read_model_description
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+)
+from fmpy import calloc, free
+from fmpy.logging import addLoggerProxy
+
+
+class OpenedFMU:
+    """An instantiated FMU2Slave, its value references by name and its log."""
+
+    def __init__(self, path, instance_name="instance", unzip_dir=None):
+        self.description = read_model_description(path)
+        self.unzip_dir = unzip_dir or extract(path)
+        self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
+        self.messages = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(self._callbacks))
+        self.slave = FMU2Slave(
+            guid=self.description.guid,
+            unzipDirectory=self.unzip_dir,
+            modelIdentifier=self.description.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def _log(self, component, instance, status, category, message):
+        self.messages.append((status, message.decode("utf-8")))
+
+    def initialize(self, start_values=None, start_time=0.0):
+        self.slave.setupExperiment(startTime=start_time)
+        self.slave.enterInitializationMode()
+        for name, value in (start_values or {}).items():
+            self.set(name, value)
+        self.slave.exitInitializationMode()
+
+    def set(self, name, value):
+        kind = self.kind(name)
+        if kind == "Real":
+            self.slave.setReal([self.vr[name]], [value])
+        elif kind == "Integer":
+            self.slave.setInteger([self.vr[name]], [int(value)])
+        else:
+            self.slave.setBoolean([self.vr[name]], [bool(value)])
+
+    def kind(self, name):
+        return next(v.type for v in self.description.modelVariables if v.name == name)
+
+    def get(self, *names):
+        return self.slave.getReal([self.vr[n] for n in names])
+
+    def log_text(self):
+        return "\n".join(message for _, message in self.messages)
+
+    def close(self):
+        try:
+            self.slave.terminate()
+        except Exception:
+            pass
+        self.slave.freeInstance()
