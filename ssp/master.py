@@ -1,0 +1,605 @@
+"""Fixed-step Gauss-Seidel co-simulation master over fmpy's FMU2Slave.
+
+Algorithm (see docs/ssp.md): instantiate each FMU once; setupExperiment; apply
+parameter values (SSD bindings, then a selected parameter set, then CLI
+overrides); enter/exit initialization mode; then at each communication point
+t_k = t0 + k*h:
+
+1. evaluate components in an order derived from the FMUs' declared output
+   dependencies: for each component, set the inputs whose sources are already
+   evaluated, then read all its outputs (one fmi2GetReal);
+2. set the remaining inputs (sources evaluated later, e.g. the controller's
+   torque into a plant without direct feedthrough) (one fmi2SetReal);
+3. record the row; 4. fmi2DoStep(t_k, h) on all components.
+
+A cycle of direct feedthrough (algebraic loop) is reported before the run.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+import os
+import shutil
+import sys
+import time as _time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FtlmError
+from .package import Parameter, SSPPackage
+
+__all__ = ["Simulation", "SimulationResult", "simulate", "parse_override", "DEFAULT_STEP_SIZE"]
+
+DEFAULT_STEP_SIZE = 1e-3
+FLUSH_ROWS = 1000
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+
+
+@dataclass
+class SimulationResult:
+    output: Path | None
+    columns: list[str]
+    start_time: float
+    stop_time: float
+    step_size: float
+    steps: int
+    rows: int
+    wall_time: float
+    parameters: dict[str, object] = field(default_factory=dict)   # "component.variable" -> value applied
+    data: np.ndarray | None = None   # rows x columns (time first) when no output file was given
+
+    def __str__(self):
+        where = f" -> {self.output}" if self.output else ""
+        return (f"simulated {self.start_time:g}..{self.stop_time:g} s, h = {self.step_size:g} s, "
+                f"{self.steps} steps, {len(self.columns) - 1} signals, {self.wall_time:.2f} s wall{where}")
+
+
+def parse_override(text: str) -> tuple[str, str]:
+    """'component.variable=value' -> ('component.variable', 'value')."""
+    name, sep, value = text.partition("=")
+    name, value = name.strip(), value.strip()
+    if not sep or not name or not value or "." not in name or name.startswith(".") or name.endswith("."):
+        raise FtlmError(f"--set {text!r}: expected component.variable=value")
+    return name, value
+
+
+def _read_dependencies(unzipdir: Path, md, where: str) -> dict[str, list[str] | None]:
+    """output name -> list of input names it depends on directly (None: depends on all inputs)."""
+    from .schema import parse_xml
+
+    tree = parse_xml(Path(unzipdir) / "modelDescription.xml", f"{where}: modelDescription.xml")
+    variables = md.modelVariables
+    deps: dict[str, list[str] | None] = {}
+    inputs = {v.name for v in variables if v.causality == "input"}
+    for u in tree.getroot().findall("ModelStructure/Outputs/Unknown"):
+        try:
+            out = variables[int(u.get("index")) - 1].name
+            attr = u.get("dependencies")
+            if attr is None:
+                deps[out] = None
+            else:
+                names = [variables[int(i) - 1].name for i in attr.split()]
+                deps[out] = [n for n in names if n in inputs]
+        except (ValueError, IndexError, TypeError):
+            raise FtlmError(f"{where}: modelDescription.xml: bad ModelStructure/Outputs/Unknown") from None
+    return deps
+
+
+class _Comp:
+    """Per-component run-time data (value references, buffer slices, raw FMI functions)."""
+
+    def __init__(self, spec, fmu, unzipdir):
+        self.spec = spec
+        self.name = spec.name
+        self.fmu = fmu
+        self.unzipdir = unzipdir
+        f = fmu._functions
+        self.get_real = f["fmi2GetReal"]
+        self.set_real = f["fmi2SetReal"]
+        self.do_step = f["fmi2DoStep"]
+
+
+def _status_error(comp, func, status, t):
+    label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+    return FtlmError(f"component {comp}: {func} returned {label} at t = {t:.9g} s")
+
+
+class Simulation:
+    """Reusable in-process simulation of one SSP: instantiate once, run many times.
+
+    >>> with Simulation("build/FTLM.ssp") as sim:
+    ...     r1 = sim.run(stop_time=1.0)
+    ...     r2 = sim.run(stop_time=1.0, overrides={"controller.K11_1": 30})
+    """
+
+    def __init__(self, ssp, signals: list[str] | None = None):
+        self._own_package = not isinstance(ssp, SSPPackage)
+        self.package = SSPPackage(ssp) if self._own_package else ssp
+        self._comps: list[_Comp] = []
+        self._runs = 0
+        try:
+            self._setup(signals)
+        except BaseException:
+            self.close()
+            raise
+
+    # -- construction ----------------------------------------------------------------------
+    def _setup(self, signals):
+        from fmpy import extract
+        from fmpy.fmi2 import FMU2Slave
+
+        pkg = self.package
+        for c in pkg.connections:
+            t = pkg.components[c.start_element].connectors[c.start_connector].type
+            if t != "Real":
+                raise FtlmError(f"connection {c}: only Real connections are supported by the master (got {t})")
+        self._deps = {}
+        order_names = list(pkg.components)
+        for name in order_names:
+            spec = pkg.components[name]
+            unzipdir = Path(extract(str(spec.fmu_path), unzipdir=str(pkg.root / ".fmus" / name)))
+            self._deps[name] = _read_dependencies(unzipdir, spec.model_description, f"component {name}")
+        self._order = self._evaluation_order()
+
+        for name in order_names:
+            spec = pkg.components[name]
+            md = spec.model_description
+            unzipdir = pkg.root / ".fmus" / name
+            try:
+                fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir),
+                                modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
+                fmu.instantiate()
+            except Exception as e:
+                raise FtlmError(f"component {name}: cannot instantiate {spec.source}: {e}") from None
+            self._comps.append(_Comp(spec, fmu, unzipdir))
+        self._by_name = {c.name: c for c in self._comps}
+        self._build_buffers(signals)
+
+    def _evaluation_order(self) -> list[str]:
+        """Topological order of the components; FtlmError on an algebraic loop."""
+        pkg = self.package
+        # variable-level graph: (comp, output) -> (comp2, output2) when comp.output feeds an
+        # input of comp2 that output2 depends on directly
+        def feeds(c):
+            return pkg.components[c.end_element].connectors[c.end_connector]
+
+        succ: dict[tuple[str, str], list[tuple[tuple[str, str], str]]] = {}
+        comp_edges: dict[str, set[str]] = {n: set() for n in pkg.components}
+        for c in pkg.connections:
+            deps = self._deps[c.end_element]
+            for out, dl in deps.items():
+                if dl is None:
+                    dl = [v.name for v in pkg.components[c.end_element].variables.values() if v.causality == "input"]
+                if c.end_connector in dl:
+                    succ.setdefault((c.start_element, c.start_connector), []).append(
+                        ((c.end_element, out), f"{c.end_element}.{c.end_connector}"))
+                    comp_edges[c.start_element].add(c.end_element)
+        # cycle detection on the variable graph (iterative DFS, deterministic)
+        WHITE, GREY, BLACK = 0, 1, 2
+        colour: dict = {}
+        for start in sorted(succ):
+            if colour.get(start):
+                continue
+            stack = [(start, iter(succ.get(start, [])))]
+            path = [start]
+            via = []
+            colour[start] = GREY
+            while stack:
+                node, it = stack[-1]
+                nxt = next(it, None)
+                if nxt is None:
+                    colour[node] = BLACK
+                    stack.pop()
+                    path.pop()
+                    if via:
+                        via.pop()
+                    continue
+                target, through = nxt
+                if colour.get(target) == GREY:
+                    i = path.index(target)
+                    parts = []
+                    cyc_nodes = path[i:]
+                    cyc_via = via[i:] + [through]
+                    for n, v in zip(cyc_nodes, cyc_via):
+                        parts.append(f"{n[0]}.{n[1]} -> {v}")
+                    raise FtlmError("algebraic loop (cycle of direct feedthrough): "
+                                    + " -> ".join(parts) + f" -> {target[0]}.{target[1]}")
+                if not colour.get(target):
+                    colour[target] = GREY
+                    stack.append((target, iter(succ.get(target, []))))
+                    path.append(target)
+                    via.append(through)
+        # component order (Kahn, SSD order as tie-break)
+        names = list(pkg.components)
+        indeg = {n: 0 for n in names}
+        for a, bs in comp_edges.items():
+            for b in bs:
+                if a != b:
+                    indeg[b] += 1
+        order, ready = [], [n for n in names if indeg[n] == 0]
+        while ready:
+            n = ready.pop(0)
+            order.append(n)
+            for b in sorted(comp_edges[n], key=names.index):
+                if b != n:
+                    indeg[b] -= 1
+                    if indeg[b] == 0:
+                        ready.append(b)
+                        ready.sort(key=names.index)
+        if len(order) != len(names) or any(a in bs for a, bs in comp_edges.items()):
+            rest = [n for n in names if n not in order] or [a for a, bs in comp_edges.items() if a in bs]
+            raise FtlmError("components " + ", ".join(rest) + " feed each other through direct feedthrough "
+                            "without a variable-level loop; per-output evaluation is not supported")
+        return order
+
+    def _build_buffers(self, signals):
+        pkg = self.package
+        pos = {n: i for i, n in enumerate(self._order)}
+        ny = nu = 0
+        y_index: dict[tuple[str, str], int] = {}
+        for name in self._order:
+            c = self._by_name[name]
+            outs = [k for k in c.spec.connectors.values() if k.kind == "output" and k.type == "Real"]
+            c.y_names = [k.name for k in outs]
+            c.y_off, c.ny = ny, len(outs)
+            for i, k in enumerate(outs):
+                y_index[(name, k.name)] = ny + i
+            ny += len(outs)
+        driven = {(cn.end_element, cn.end_connector): cn for cn in pkg.connections}
+        for name in self._order:
+            c = self._by_name[name]
+            ins = [k for k in c.spec.connectors.values() if k.kind == "input" and k.type == "Real"
+                   and (name, k.name) in driven]
+            early = [k for k in ins if pos[driven[(name, k.name)].start_element] < pos[name]]
+            late = [k for k in ins if k not in early]
+            c.u_off = nu
+            c.u_names = [k.name for k in early + late]
+            c.n1, c.n2 = len(early), len(late)
+            conns = [driven[(name, k.name)] for k in early + late]
+            c.src = np.array([y_index[(cn.start_element, cn.start_connector)] for cn in conns], dtype=np.intp)
+            c.fac = np.array([cn.factor for cn in conns], dtype=float)
+            c.ofs = np.array([cn.offset for cn in conns], dtype=float)
+            c.identity = bool(np.all(c.fac == 1.0) and np.all(c.ofs == 0.0))
+            nu += len(conns)
+        self._Y = np.zeros(max(ny, 1))
+        self._U = np.zeros(max(nu, 1))
+        dbl_p = ctypes.POINTER(ctypes.c_double)
+        for c in self._comps:
+            var = c.spec.variables
+            c.vr_out = (ctypes.c_uint * max(c.ny, 1))(*[var[n].valueReference for n in c.y_names])
+            c.y_ptr = ctypes.cast(self._Y.ctypes.data + 8 * c.y_off, dbl_p)
+            vrs = [var[n].valueReference for n in c.u_names]
+            c.vr_in1 = (ctypes.c_uint * max(c.n1, 1))(*vrs[:c.n1])
+            c.vr_in2 = (ctypes.c_uint * max(c.n2, 1))(*vrs[c.n1:])
+            c.u1_ptr = ctypes.cast(self._U.ctypes.data + 8 * c.u_off, dbl_p)
+            c.u2_ptr = ctypes.cast(self._U.ctypes.data + 8 * (c.u_off + c.n1), dbl_p)
+            c.u1 = self._U[c.u_off:c.u_off + c.n1]
+            c.u2 = self._U[c.u_off + c.n1:c.u_off + c.n1 + c.n2]
+            c.src1, c.src2 = c.src[:c.n1], c.src[c.n1:]
+            c.fac1, c.fac2, c.ofs1, c.ofs2 = c.fac[:c.n1], c.fac[c.n1:], c.ofs[:c.n1], c.ofs[c.n1:]
+            c.component = c.fmu.component
+
+        # recorded signals: (column name, source array, index) ; default every Real in/out connector
+        available: dict[str, tuple[str, int]] = {}
+        constants: dict[str, float] = {}
+        for name in pkg.components:
+            c = self._by_name[name]
+            for k in c.spec.connectors.values():
+                if k.type != "Real" or k.kind not in ("input", "output"):
+                    continue
+                col = f"{name}.{k.name}"
+                if k.kind == "output":
+                    available[col] = ("Y", c.y_off + c.y_names.index(k.name))
+                elif k.name in c.u_names:
+                    available[col] = ("U", c.u_off + c.u_names.index(k.name))
+                else:
+                    start = c.spec.variables[k.name].start
+                    constants[col] = float(start) if start is not None else 0.0
+                    available[col] = ("C", len(constants) - 1)
+        if signals is None:
+            chosen = list(available)
+        else:
+            chosen = []
+            for s in signals:
+                if s not in available:
+                    raise FtlmError(f"--signals: {s!r} is not a Real input/output connector "
+                                    f"('component.connector'); e.g. {next(iter(available), 'none')}")
+                chosen.append(s)
+        self.columns = ["time"] + chosen
+        self._constants = np.array(list(constants.values()) or [0.0])
+        self._rec_y = np.array([available[s][1] for s in chosen if available[s][0] == "Y"], dtype=np.intp)
+        self._rec_u = np.array([available[s][1] for s in chosen if available[s][0] == "U"], dtype=np.intp)
+        self._rec_c = np.array([available[s][1] for s in chosen if available[s][0] == "C"], dtype=np.intp)
+        kinds = [available[s][0] for s in chosen]
+        # column permutation so a row is [time, Y-part, U-part, C-part] reordered to `chosen`
+        order = ([i for i, k in enumerate(kinds) if k == "Y"] + [i for i, k in enumerate(kinds) if k == "U"]
+                 + [i for i, k in enumerate(kinds) if k == "C"])
+        self._perm = np.argsort(np.array(order, dtype=np.intp)) if order else np.array([], dtype=np.intp)
+
+    # -- parameters ------------------------------------------------------------------------
+    def _collect_parameters(self, parameter_set, overrides) -> dict[tuple[str, str], object]:
+        pkg = self.package
+        values: dict[tuple[str, str], object] = {k: p.value for k, p in pkg.parameter_values.items()}
+        for k, p in pkg.parameter_set_values(parameter_set).items():
+            values[k] = p.value
+        for name, value in (overrides or {}).items():
+            key = pkg.resolve_parameter(name, None, f"--set {name}")
+            var = pkg.components[key[0]].variables[key[1]]
+            values[key] = _convert_override(var, value, name)
+        return values
+
+    def _apply_parameters(self, values):
+        for (cname, vname), value in values.items():
+            c = self._by_name[cname]
+            var = c.spec.variables[vname]
+            where = f"component {cname}, variable {vname}"
+            if var.variability == "constant":
+                raise FtlmError(f"{where}: variability 'constant' cannot be set")
+            if var.causality not in ("parameter", "input") and var.initial not in ("exact", "approx"):
+                raise FtlmError(f"{where}: causality {var.causality!r} / initial {var.initial!r} cannot be set before initialization")
+            vr = [var.valueReference]
+            try:
+                if var.type == "Real":
+                    c.fmu.setReal(vr, [float(value)])
+                elif var.type in ("Integer", "Enumeration"):
+                    c.fmu.setInteger(vr, [int(value)])
+                elif var.type == "Boolean":
+                    c.fmu.setBoolean(vr, [bool(value)])
+                elif var.type == "String":
+                    c.fmu.setString(vr, [str(value).encode()])
+                else:
+                    raise FtlmError(f"{where}: type {var.type} cannot be set")
+            except FtlmError:
+                raise
+            except Exception as e:
+                raise FtlmError(f"{where}: setting {value!r} failed: {e}") from None
+
+    # -- running ---------------------------------------------------------------------------
+    def run(self, stop_time=None, step_size=None, parameter_set=None, overrides=None, output=None,
+            progress=False, start_time=None, flush_rows=FLUSH_ROWS) -> SimulationResult:
+        pkg = self.package
+        t0 = float(pkg.start_time if start_time is None else start_time)
+        t_end = float(stop_time if stop_time is not None else (pkg.stop_time if pkg.stop_time is not None else t0 + 1.0))
+        h = float(step_size if step_size is not None else (pkg.step_size or DEFAULT_STEP_SIZE))
+        if not math.isfinite(h) or h <= 0:
+            raise FtlmError(f"step size must be a positive number, got {h!r}")
+        if not math.isfinite(t_end) or t_end <= t0:
+            raise FtlmError(f"stop time {t_end!r} must be greater than the start time {t0!r}")
+        n_steps = max(1, math.ceil((t_end - t0) / h - 1e-9))
+        values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
+
+        wall0 = _time.perf_counter()
+        if self._runs:
+            for c in self._comps:
+                self._check(c, "fmi2Reset", c.fmu.reset, t0)
+        self._runs += 1
+        for c in self._comps:
+            try:
+                c.fmu.setupExperiment(startTime=t0, stopTime=t_end)
+            except Exception as e:
+                raise FtlmError(f"component {c.name}: fmi2SetupExperiment failed at t = {t0:.9g} s: {e}") from None
+        self._apply_parameters(values)
+        for c in self._comps:
+            for fn, call in (("fmi2EnterInitializationMode", c.fmu.enterInitializationMode),):
+                self._check(c, fn, call, t0)
+        for c in self._comps:
+            self._check(c, "fmi2ExitInitializationMode", c.fmu.exitInitializationMode, t0)
+
+        writer = _CsvWriter(output, self.columns, flush_rows) if output is not None else _MemoryWriter(self.columns)
+        show = progress and sys.stderr.isatty()
+        ok = False
+        try:
+            self._loop(t0, t_end, h, n_steps, writer, show)
+            ok = True
+        finally:
+            if show:
+                sys.stderr.write("\n")
+            writer.close(ok)
+            for c in self._comps:
+                try:
+                    c.fmu.terminate()
+                except Exception:
+                    pass
+        return SimulationResult(
+            output=writer.path, columns=list(self.columns), start_time=t0, stop_time=t_end, step_size=h,
+            steps=n_steps, rows=writer.rows, wall_time=_time.perf_counter() - wall0,
+            parameters={f"{a}.{b}": v for (a, b), v in values.items()},
+            data=writer.data() if isinstance(writer, _MemoryWriter) else None)
+
+    @staticmethod
+    def _check(c, fn, call, t):
+        try:
+            call()
+        except Exception as e:
+            status = getattr(e, "status", None)
+            if isinstance(status, int):
+                raise _status_error(c.name, fn, status, t) from None
+            raise FtlmError(f"component {c.name}: {fn} failed at t = {t:.9g} s: {e}") from None
+
+    def _loop(self, t0, t_end, h, n_steps, writer, show):
+        comps = [self._by_name[n] for n in self._order]
+        Y, U = self._Y, self._U
+        rec_y, rec_u, rec_c, perm, consts = self._rec_y, self._rec_u, self._rec_c, self._perm, self._constants
+        ncol = len(self.columns)
+        row = np.empty(ncol)
+        consts_part = consts[rec_c]
+        take = np.take
+        last_report = _time.monotonic()
+        k = 0
+        t = t0
+        while True:
+            # 1. evaluate in Gauss-Seidel order
+            for c in comps:
+                if c.n1:
+                    if c.identity:
+                        take(Y, c.src1, out=c.u1)
+                    else:
+                        np.multiply(take(Y, c.src1), c.fac1, out=c.u1)
+                        c.u1 += c.ofs1
+                    s = c.set_real(c.component, c.vr_in1, c.n1, c.u1_ptr)
+                    if s > 1:
+                        raise _status_error(c.name, "fmi2SetReal", s, t)
+                if c.ny:
+                    s = c.get_real(c.component, c.vr_out, c.ny, c.y_ptr)
+                    if s > 1:
+                        raise _status_error(c.name, "fmi2GetReal", s, t)
+            # 2. inputs whose sources were evaluated after the component
+            for c in comps:
+                if c.n2:
+                    if c.identity:
+                        take(Y, c.src2, out=c.u2)
+                    else:
+                        np.multiply(take(Y, c.src2), c.fac2, out=c.u2)
+                        c.u2 += c.ofs2
+                    s = c.set_real(c.component, c.vr_in2, c.n2, c.u2_ptr)
+                    if s > 1:
+                        raise _status_error(c.name, "fmi2SetReal", s, t)
+            # 3. record
+            row[0] = t
+            if ncol > 1:
+                row[1:] = np.concatenate((take(Y, rec_y), take(U, rec_u), consts_part))[perm]
+            writer.add(row)
+            if k == n_steps:
+                break
+            # 4. step all
+            t_next = t0 + (k + 1) * h if k + 1 < n_steps else t_end
+            dt = t_next - t
+            for c in comps:
+                s = c.do_step(c.component, t, dt, 1)
+                if s > 1:
+                    raise _status_error(c.name, "fmi2DoStep", s, t)
+            k += 1
+            t = t_next
+            if show and (k & 255) == 0:
+                now = _time.monotonic()
+                if now - last_report > 0.5:
+                    last_report = now
+                    sys.stderr.write(f"\rftlm: t = {t:.3f} / {t_end:g} s ({100 * (t - t0) / (t_end - t0):3.0f} %)")
+                    sys.stderr.flush()
+
+    def close(self):
+        for c in getattr(self, "_comps", []):
+            try:
+                c.fmu.freeInstance()
+            except Exception:
+                pass
+            try:
+                c.fmu.freeLibrary()
+            except Exception:
+                pass
+        self._comps = []
+        if self._own_package and getattr(self, "package", None) is not None:
+            self.package.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+
+def _convert_override(var, value, name):
+    if not isinstance(value, str):
+        return value
+    try:
+        if var.type == "Real":
+            v = float(value)
+            return v
+        if var.type in ("Integer", "Enumeration"):
+            return int(value)
+        if var.type == "Boolean":
+            low = value.lower()
+            if low in ("true", "1"):
+                return True
+            if low in ("false", "0"):
+                return False
+            raise ValueError(value)
+        return value
+    except ValueError:
+        raise FtlmError(f"--set {name}={value}: not a valid {var.type} value") from None
+
+
+class _MemoryWriter:
+    path = None
+
+    def __init__(self, columns):
+        self.columns = columns
+        self._rows = []
+        self.rows = 0
+
+    def add(self, row):
+        self._rows.append(row.copy())
+        self.rows += 1
+
+    def close(self, ok):
+        pass
+
+    def data(self):
+        return np.array(self._rows) if self._rows else np.empty((0, len(self.columns)))
+
+
+class _CsvWriter:
+    """fmpy-compatible CSV ("quoted","names" header, %.17g values), written incrementally.
+
+    Rows go to ``<stem>.partial<suffix>`` next to the output, flushed every N rows
+    (every row written is complete).  On success the file is renamed to the
+    output name (atomic); on failure the partial file is kept (if it has at
+    least one row) and the previous output, if any, is left untouched.
+    """
+
+    def __init__(self, path, columns, flush_rows):
+        self.final = Path(path)
+        self.final.parent.mkdir(parents=True, exist_ok=True)
+        self.partial = self.final.with_name(f"{self.final.stem}.partial{self.final.suffix or '.csv'}")
+        self._f = open(self.partial, "w", newline="\n")
+        self._f.write(",".join(f'"{c}"' for c in columns) + "\n")
+        self._f.flush()
+        self._block = np.empty((max(1, flush_rows), len(columns)))
+        self._n = 0
+        self.rows = 0
+        self.path = None
+
+    def add(self, row):
+        self._block[self._n] = row
+        self._n += 1
+        self.rows += 1
+        if self._n == len(self._block):
+            self._flush()
+
+    def _flush(self):
+        if self._n:
+            np.savetxt(self._f, self._block[:self._n], fmt="%.17g", delimiter=",")
+            self._n = 0
+        self._f.flush()
+
+    def close(self, ok):
+        try:
+            self._flush()
+        finally:
+            self._f.close()
+        if ok:
+            os.replace(self.partial, self.final)
+            self.path = self.final
+        elif self.rows == 0:
+            self.partial.unlink(missing_ok=True)
+        else:
+            self.path = self.partial
+
+
+def simulate(ssp_path, stop_time=None, step_size=None, parameter_set=None, overrides=None, output=None,
+             signals=None, progress=True) -> SimulationResult:
+    """Simulate an SSP once (see :class:`Simulation` for repeated runs)."""
+    with Simulation(ssp_path, signals=signals) as sim:
+        try:
+            return sim.run(stop_time=stop_time, step_size=step_size, parameter_set=parameter_set,
+                           overrides=overrides or {}, output=output, progress=progress)
+        except FtlmError as e:
+            if output is not None:
+                final = Path(output)
+                partial = final.with_name(f"{final.stem}.partial{final.suffix or '.csv'}")
+                if partial.is_file():
+                    raise FtlmError(f"{e} (partial result kept in {partial})") from None
+            raise

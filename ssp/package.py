@@ -1,0 +1,448 @@
+"""Open any SSP 1.0 package: safe extraction, SSD reading, parameter resolution.
+
+The reader is our own (lxml, hardened parser): fmpy.ssp.ssd.read_ssd parses
+with a default parser, looks for ``ssd:LinearTransformation`` (the XSD puts it
+in the ssc namespace) and resolves neither prefixes nor bindings.
+"""
+
+from __future__ import annotations
+
+import shutil
+import stat
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path, PurePosixPath
+from urllib.parse import unquote, urlparse
+
+from .errors import FtlmError
+from .schema import NS, parse_xml, validate
+
+__all__ = ["Connector", "Component", "Connection", "Parameter", "ParameterSet", "SSPPackage",
+           "open_ssp", "read_ssv", "safe_extract", "MAX_UNPACKED_BYTES"]
+
+MAX_UNPACKED_BYTES = 2 * 1024 ** 3   # total size limit for an extracted package
+MAX_MEMBERS = 10000
+_TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
+
+
+@dataclass
+class Connector:
+    name: str
+    kind: str                 # input | output | parameter | calculatedParameter | inout
+    type: str | None          # Real | Integer | ... (None: not declared in the SSD; taken from the FMU)
+    unit: str | None = None
+
+
+@dataclass
+class Component:
+    name: str
+    source: str               # as written in the SSD
+    fmu_path: Path            # in the extraction folder
+    connectors: dict[str, Connector] = field(default_factory=dict)
+    model_description: object = None   # fmpy ModelDescription
+    variables: dict = field(default_factory=dict)  # name -> fmpy ScalarVariable
+
+
+@dataclass
+class Connection:
+    start_element: str
+    start_connector: str
+    end_element: str
+    end_connector: str
+    factor: float = 1.0
+    offset: float = 0.0
+
+    def __str__(self):
+        return f"{self.start_element}.{self.start_connector} -> {self.end_element}.{self.end_connector}"
+
+
+@dataclass
+class Parameter:
+    name: str
+    type: str
+    value: object
+    unit: str | None = None
+
+
+@dataclass
+class ParameterSet:
+    name: str
+    parameters: list[Parameter]
+    source: str = ""
+
+
+def _file_error(where, msg):
+    return FtlmError(f"{where}: {msg}")
+
+
+def safe_extract(archive: Path, dest: Path, max_bytes: int = MAX_UNPACKED_BYTES) -> None:
+    """Extract a zip, rejecting traversal, absolute paths, symlinks, duplicates, bombs."""
+    try:
+        zf = zipfile.ZipFile(archive)
+    except (zipfile.BadZipFile, OSError) as e:
+        raise FtlmError(f"{archive}: not a valid SSP (zip) file: {e}") from None
+    with zf:
+        infos = zf.infolist()
+        if len(infos) > MAX_MEMBERS:
+            raise FtlmError(f"{archive}: too many members ({len(infos)})")
+        seen = set()
+        total = 0
+        for info in infos:
+            name = info.filename
+            if "\\" in name or name.startswith("/") or (len(name) > 1 and name[1] == ":"):
+                raise FtlmError(f"{archive}: member {name!r}: absolute or non-POSIX path rejected")
+            parts = PurePosixPath(name).parts
+            if any(p == ".." for p in parts):
+                raise FtlmError(f"{archive}: member {name!r}: path traversal rejected")
+            mode = info.external_attr >> 16
+            if stat.S_ISLNK(mode):
+                raise FtlmError(f"{archive}: member {name!r}: symbolic links are not allowed")
+            key = "/".join(parts).rstrip("/").lower()
+            if key in seen:
+                raise FtlmError(f"{archive}: duplicate member {name!r}")
+            seen.add(key)
+            total += info.file_size
+            if total > max_bytes:
+                raise FtlmError(f"{archive}: unpacked size exceeds {max_bytes} bytes")
+        for info in infos:
+            target = dest.joinpath(*PurePosixPath(info.filename).parts)
+            if not target.resolve().is_relative_to(dest.resolve()):
+                raise FtlmError(f"{archive}: member {info.filename!r}: path escapes the package")
+            if info.is_dir():
+                target.mkdir(parents=True, exist_ok=True)
+                continue
+            target.parent.mkdir(parents=True, exist_ok=True)
+            written = 0
+            with zf.open(info) as src, open(target, "wb") as out:
+                while chunk := src.read(1 << 20):
+                    written += len(chunk)
+                    if written > info.file_size:
+                        raise FtlmError(f"{archive}: member {info.filename!r} larger than declared")
+                    out.write(chunk)
+
+
+def _convert(vtype: str, literal: str | None, where: str):
+    if literal is None:
+        raise FtlmError(f"{where}: missing value")
+    try:
+        if vtype == "Real":
+            return float(literal)
+        if vtype in ("Integer", "Enumeration"):
+            return int(literal)
+        if vtype == "Boolean":
+            if literal in ("true", "1"):
+                return True
+            if literal in ("false", "0"):
+                return False
+            raise ValueError(literal)
+        if vtype == "String":
+            return literal
+    except ValueError:
+        raise FtlmError(f"{where}: invalid {vtype} value {literal!r}") from None
+    raise FtlmError(f"{where}: parameter type {vtype} is not supported")
+
+
+def _parameter_set(root, where: str) -> ParameterSet:
+    ps = ParameterSet(name=root.get("name", ""), parameters=[], source=where)
+    for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
+        name = p.get("name")
+        for vtype in _TYPES:
+            e = p.find(f"ssv:{vtype}", NS)
+            if e is not None:
+                pw = f"{where}: parameter {name}"
+                ps.parameters.append(Parameter(name, vtype, _convert(vtype, e.get("value"), pw), e.get("unit")))
+                break
+        else:
+            raise FtlmError(f"{where}: parameter {name}: no value element")
+    return ps
+
+
+def read_ssv(path) -> ParameterSet:
+    """Read and validate a standalone .ssv file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FtlmError(f"{path}: parameter file not found")
+    tree = validate(path, "ssv", str(path))
+    return _parameter_set(tree.getroot(), str(path))
+
+
+def _resolve_uri(base_dir: Path, root: Path, uri: str, where: str) -> Path:
+    parsed = urlparse(uri)
+    if parsed.scheme not in ("", "file") or parsed.netloc:
+        raise FtlmError(f"{where}: only relative URIs inside the package are supported: {uri!r}")
+    rel = unquote(parsed.path)
+    if rel.startswith("/") or "\\" in rel:
+        raise FtlmError(f"{where}: absolute path {uri!r} not allowed")
+    p = (base_dir / rel).resolve()
+    if not p.is_relative_to(root.resolve()):
+        raise FtlmError(f"{where}: {uri!r} points outside the package")
+    if not p.is_file():
+        raise FtlmError(f"{where}: missing resource {uri!r}")
+    return p
+
+
+class SSPPackage:
+    """An opened SSP: extracted into a temporary folder (removed by close())."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise FtlmError(f"{self.path}: SSP file not found")
+        self._tmp = tempfile.mkdtemp(prefix="ftlm-ssp-")
+        self.root = Path(self._tmp)
+        try:
+            safe_extract(self.path, self.root)
+            self._read()
+        except BaseException:
+            self.close()
+            raise
+
+    # -- context manager ------------------------------------------------------------------
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def close(self):
+        if getattr(self, "_tmp", None):
+            shutil.rmtree(self._tmp, ignore_errors=True)
+            self._tmp = None
+
+    # -- reading --------------------------------------------------------------------------
+    def _read(self):
+        from fmpy import read_model_description
+
+        ssd_path = self.root / "SystemStructure.ssd"
+        where = f"{self.path.name}:SystemStructure.ssd"
+        if not ssd_path.is_file():
+            raise FtlmError(f"{self.path}: no SystemStructure.ssd in the package")
+        tree = validate(ssd_path, "ssd", where)
+        root = tree.getroot()
+        self.name = root.get("name")
+        system = root.find("ssd:System", NS)
+        self.system_name = system.get("name")
+        self.components: dict[str, Component] = {}
+        self.connections: list[Connection] = []
+        self.units = {}
+        for u in root.findall("ssd:Units/ssc:Unit", NS):
+            b = u.find("ssc:BaseUnit", NS)
+            self.units[u.get("name")] = dict(b.attrib) if b is not None else {}
+
+        if system.find("ssd:Elements/ssd:System", NS) is not None:
+            raise FtlmError(f"{where}: nested systems are not supported (system {self.system_name})")
+        if system.find("ssd:Elements/ssd:SignalDictionaryReference", NS) is not None:
+            raise FtlmError(f"{where}: signal dictionaries are not supported (system {self.system_name})")
+
+        for c in system.findall("ssd:Elements/ssd:Component", NS):
+            name = c.get("name")
+            cw = f"{where}: component {name}"
+            if name in self.components:
+                raise FtlmError(f"{cw}: duplicate component name")
+            ctype = c.get("type", "application/x-fmu-sharedlibrary")
+            if ctype != "application/x-fmu-sharedlibrary":
+                raise FtlmError(f"{cw}: component type {ctype!r} not supported (FMUs only)")
+            fmu = _resolve_uri(self.root, self.root, c.get("source"), cw)
+            try:
+                md = read_model_description(str(fmu), validate=False)
+            except Exception as e:
+                raise FtlmError(f"{cw}: cannot read modelDescription of {c.get('source')}: {e}") from None
+            if md.fmiVersion != "2.0" or md.coSimulation is None:
+                raise FtlmError(f"{cw}: {c.get('source')} is not an FMI 2.0 co-simulation FMU")
+            comp = Component(name, c.get("source"), fmu, model_description=md,
+                             variables={v.name: v for v in md.modelVariables})
+            for k in c.findall("ssd:Connectors/ssd:Connector", NS):
+                cname, kind = k.get("name"), k.get("kind")
+                vtype, unit = None, None
+                for t in _TYPES:
+                    e = k.find(f"ssc:{t}", NS)
+                    if e is not None:
+                        vtype, unit = t, e.get("unit")
+                        break
+                var = comp.variables.get(cname)
+                if var is None:
+                    raise FtlmError(f"{cw}: connector {cname}: the FMU has no variable {cname!r}")
+                if vtype is None:
+                    vtype = var.type
+                elif vtype != var.type:
+                    raise FtlmError(f"{cw}: connector {cname}: type mismatch: SSD says {vtype}, FMU says {var.type}")
+                fmu_kind = {"input": "input", "output": "output", "parameter": "parameter",
+                            "calculatedParameter": "calculatedParameter"}.get(kind)
+                if kind in ("input", "output") and var.causality != fmu_kind:
+                    raise FtlmError(f"{cw}: connector {cname} is {kind} but the FMU variable has causality {var.causality}")
+                if cname in comp.connectors:
+                    raise FtlmError(f"{cw}: duplicate connector {cname}")
+                comp.connectors[cname] = Connector(cname, kind, vtype, unit)
+            self.components[name] = comp
+
+        # system connectors act as pass-through nodes: resolve chains to component->component
+        sys_conns = {k.get("name"): k.get("kind") for k in system.findall("ssd:Connectors/ssd:Connector", NS)}
+        raw = []
+        for c in system.findall("ssd:Connections/ssd:Connection", NS):
+            se, sc, ee, ec = c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector")
+            lt = c.find("ssc:LinearTransformation", NS)
+            factor = float(lt.get("factor", 1.0)) if lt is not None else 1.0
+            offset = float(lt.get("offset", 0.0)) if lt is not None else 0.0
+            for elem, conn in ((se, sc), (ee, ec)):
+                label = f"{se or self.system_name}.{sc} -> {ee or self.system_name}.{ec}"
+                if elem is None:
+                    if conn not in sys_conns:
+                        raise FtlmError(f"{where}: connection {label}: system has no connector {conn!r}")
+                elif elem not in self.components:
+                    raise FtlmError(f"{where}: connection {label}: no component {elem!r}")
+                elif conn not in self.components[elem].connectors:
+                    raise FtlmError(f"{where}: connection {label}: component {elem} has no connector {conn!r}")
+            if c.find("ssc:BooleanMappingTransformation", NS) is not None or \
+                    c.find("ssc:IntegerMappingTransformation", NS) is not None or \
+                    c.find("ssc:EnumerationMappingTransformation", NS) is not None:
+                raise FtlmError(f"{where}: connection {se}.{sc} -> {ee}.{ec}: mapping transformations not supported")
+            raw.append(Connection(se, sc, ee, ec, factor, offset))
+        into_sys = {c.end_connector: c for c in raw if c.end_element is None}
+        for c in raw:
+            if c.end_element is None:
+                continue
+            if c.start_element is None:
+                src = into_sys.get(c.start_connector)
+                if src is None:
+                    continue  # an unconnected system input: left at the FMU's start value
+                c = Connection(src.start_element, src.start_connector, c.end_element, c.end_connector,
+                               src.factor * c.factor, src.offset * c.factor + c.offset)
+                if c.start_element is None:
+                    continue
+            self._check_connection(c, where)
+            self.connections.append(c)
+        ends = {}
+        for c in self.connections:
+            key = (c.end_element, c.end_connector)
+            if key in ends:
+                raise FtlmError(f"{where}: input {c.end_element}.{c.end_connector} is driven by two connections")
+            ends[key] = c
+
+        # default experiment and step size annotations
+        self.start_time, self.stop_time, self.step_size = 0.0, None, None
+        self.step_size_source = None
+        de = root.find("ssd:DefaultExperiment", NS)
+        if de is not None:
+            self.start_time = float(de.get("startTime", 0.0))
+            self.stop_time = float(de.get("stopTime")) if de.get("stopTime") is not None else None
+        self._read_step_size(root, system)
+
+        # parameter bindings: component level first, then system level (system wins, SSP 1.0)
+        self.parameter_values: dict[tuple[str, str], Parameter] = {}
+        self.bound_sets: list[str] = []
+        for c in system.findall("ssd:Elements/ssd:Component", NS):
+            self._apply_bindings(c, self.components[c.get("name")], where)
+        self._apply_bindings(system, None, where)
+
+        # parameter sets shipped in the package (for --parameters NAME)
+        self.available_sets: dict[str, Path] = {}
+        for p in sorted(self.root.rglob("*.ssv")):
+            self.available_sets[p.stem] = p
+
+    def _check_connection(self, c: Connection, where):
+        a = self.components[c.start_element].connectors[c.start_connector]
+        b = self.components[c.end_element].connectors[c.end_connector]
+        if a.kind == "input" or b.kind == "output":
+            raise FtlmError(f"{where}: connection {c}: must go from an output to an input "
+                            f"(got {a.kind} -> {b.kind})")
+        if a.type != b.type:
+            raise FtlmError(f"{where}: connection {c}: type mismatch ({a.type} -> {b.type})")
+        if (c.factor != 1.0 or c.offset != 0.0) and a.type not in ("Real", "Integer"):
+            raise FtlmError(f"{where}: connection {c}: linear transformation on a {a.type} connection")
+
+    def _read_step_size(self, root, system):
+        from .writer import OMS_NS, OSP_NS, OSP_ANNOTATION_TYPE, OMS_ANNOTATION_TYPE
+
+        for ann in root.findall("ssd:DefaultExperiment/ssd:Annotations/ssc:Annotation", NS):
+            if ann.get("type") == OSP_ANNOTATION_TYPE:
+                for fs in ann.iter(f"{{{OSP_NS}}}FixedStepAlgorithm"):
+                    if fs.get("baseStepSize"):
+                        self.step_size = float(fs.get("baseStepSize"))
+                        self.step_size_source = "osp:FixedStepAlgorithm"
+                        return
+        for ann in system.findall("ssd:Annotations/ssc:Annotation", NS):
+            if ann.get("type") == OMS_ANNOTATION_TYPE:
+                for fs in ann.iter(f"{{{OMS_NS}}}FixedStepMaster"):
+                    if fs.get("stepSize"):
+                        self.step_size = float(fs.get("stepSize"))
+                        self.step_size_source = "oms:FixedStepMaster"
+                        return
+
+    def _apply_bindings(self, element, component: Component | None, where):
+        label = f"component {component.name}" if component else f"system {self.system_name}"
+        for i, b in enumerate(element.findall("ssd:ParameterBindings/ssd:ParameterBinding", NS)):
+            bw = f"{where}: {label}: ParameterBinding {i + 1}"
+            btype = b.get("type", "application/x-ssp-parameter-set")
+            if btype != "application/x-ssp-parameter-set":
+                raise FtlmError(f"{bw}: parameter source type {btype!r} not supported")
+            if b.find("ssd:ParameterMapping", NS) is not None:
+                raise FtlmError(f"{bw}: ParameterMapping is not supported")
+            prefix = b.get("prefix", "")
+            src = b.get("source")
+            if src is not None:
+                if b.get("sourceBase", "SSD") != "SSD":
+                    raise FtlmError(f"{bw}: sourceBase='component' is not supported")
+                path = _resolve_uri(self.root, self.root, src, bw)
+                tree = validate(path, "ssv", f"{self.path.name}:{src}")
+                ps = _parameter_set(tree.getroot(), f"{self.path.name}:{src}")
+            else:
+                inline = b.find("ssd:ParameterValues/ssv:ParameterSet", NS)
+                if inline is None:
+                    raise FtlmError(f"{bw}: neither source nor inline ParameterValues")
+                validate(_standalone(inline), "ssv", f"{bw} (inline ParameterSet)")
+                ps = _parameter_set(inline, bw)
+            self.bound_sets.append(ps.name or (src or "inline"))
+            for p in ps.parameters:
+                full = prefix + p.name
+                key = self.resolve_parameter(full, component, f"{bw}: parameter {p.name}")
+                self.parameter_values[key] = Parameter(full, p.type, p.value, p.unit)
+
+    def resolve_parameter(self, name: str, component: Component | None = None, where: str = "") -> tuple[str, str]:
+        """Map a parameter name to (component, variable).
+
+        At component level the name is the FMU variable name; at system level it is
+        ``element.variable`` (hierarchical name, SSP 1.0).  Stricter than the standard
+        (which ignores unmatched names): an unknown name is an error.
+        """
+        if component is not None:
+            if name not in component.variables:
+                raise FtlmError(f"{where or name}: component {component.name} has no variable {name!r}")
+            return component.name, name
+        comp, sep, var = name.partition(".")
+        if not sep or comp not in self.components:
+            raise FtlmError(f"{where or name}: {name!r} is not 'component.variable' with a component of "
+                            f"system {self.system_name} ({', '.join(self.components)})")
+        if var not in self.components[comp].variables:
+            raise FtlmError(f"{where or name}: component {comp} has no variable {var!r}")
+        return comp, var
+
+    def parameter_set_values(self, selection) -> dict[tuple[str, str], Parameter]:
+        """Values of a parameter set given by name (a .ssv in the package) or by path (system-level names)."""
+        if selection is None:
+            return {}
+        p = Path(str(selection))
+        if str(selection) in self.available_sets and not (p.suffix == ".ssv" and p.is_file()):
+            path = self.available_sets[str(selection)]
+            ps = read_ssv(path)
+            label = f"{self.path.name}:{path.relative_to(self.root).as_posix()}"
+        elif p.is_file():
+            ps = read_ssv(p)
+            label = str(p)
+        else:
+            names = ", ".join(self.available_sets) or "none"
+            raise FtlmError(f"parameter set {selection!r}: neither a set in {self.path.name} ({names}) nor a .ssv file")
+        out = {}
+        for prm in ps.parameters:
+            out[self.resolve_parameter(prm.name, None, f"{label}: parameter {prm.name}")] = prm
+        return out
+
+
+def _standalone(element):
+    from lxml import etree
+
+    return etree.fromstring(etree.tostring(element))
+
+
+def open_ssp(path) -> SSPPackage:
+    return SSPPackage(path)

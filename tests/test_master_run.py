@@ -1,0 +1,128 @@
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+import ssp.master as master
+from ssp.errors import FtlmError
+from ssp.master import Simulation, parse_override, simulate
+from ssp_fixtures import chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
+
+
+def chain(tmp_path, fmus, **kw):
+    sys_binding = '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/p.ssv"/></ssd:ParameterBindings>'
+    files = chain_files(fmus, **{"resources/p.ssv": ssv("p", {"ramp.a": 1.0, "ramp.b": 0.0, "gain.k": 2.0})})
+    return make_ssp(tmp_path / "chain.ssp", chain_ssd(system_binding=sys_binding, **kw), files)
+
+
+def test_gauss_seidel_order(tmp_path, test_fmus):
+    # SSD lists integ, gain, ramp; the integrator (no feedthrough) and the ramp come before the gain
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        order = sim._order
+        assert order.index("ramp") < order.index("gain")
+        c = sim._by_name["integ"]
+        assert (c.n1, c.n2) == (0, 1)      # its input is set after the gain is evaluated
+        g = sim._by_name["gain"]
+        assert (g.n1, g.n2) == (1, 0)      # feedthrough input set before its output is read
+        r = sim.run(stop_time=0.1, step_size=0.01)
+    # gain.y at t is k * ramp.y at the same t (no one-step delay)
+    assert np.allclose(r.data[:, r.columns.index("gain.y")], 2.0)
+    assert r.data[-1, r.columns.index("integ.x")] == pytest.approx(0.2)
+
+
+def test_algebraic_loop_detected(tmp_path, test_fmus):
+    ssd = chain_ssd().replace(
+        '<ssd:Connection startElement="ramp" startConnector="y" endElement="gain" endConnector="u"/>',
+        '<ssd:Connection startElement="gain" startConnector="y" endElement="gain2" endConnector="u"/>'
+        '<ssd:Connection startElement="gain2" startConnector="y" endElement="gain" endConnector="u"/>').replace(
+        '<ssd:Component name="ramp" source="resources/Ramp.fmu">',
+        '<ssd:Component name="gain2" source="resources/Gain.fmu"><ssd:Connectors>'
+        '<ssd:Connector name="u" kind="input"><ssc:Real/></ssd:Connector>'
+        '<ssd:Connector name="y" kind="output"><ssc:Real/></ssd:Connector></ssd:Connectors></ssd:Component>'
+        '<ssd:Component name="ramp" source="resources/Ramp.fmu">')
+    p = make_ssp(tmp_path / "loop.ssp", ssd, chain_files(test_fmus))
+    with pytest.raises(FtlmError, match=r"algebraic loop.*gain\.y -> gain2\.u -> gain2\.y -> gain\.u -> gain\.y"):
+        Simulation(p)
+
+
+def test_loop_broken_by_integrator_is_fine(tmp_path, test_fmus):
+    # feedback through the integrator (no feedthrough): x' = k x  -> geometric growth
+    ssd = chain_ssd(extra_connections="").replace(
+        '<ssd:Connection startElement="ramp" startConnector="y" endElement="gain" endConnector="u"/>',
+        '<ssd:Connection startElement="integ" startConnector="x" endElement="gain" endConnector="u"/>')
+    ssd = ssd.replace('<ssc:Real unit="m.s"/>', '<ssc:Real unit="m"/>')
+    p = make_ssp(tmp_path / "fb.ssp", ssd, chain_files(test_fmus))
+    r = simulate(p, stop_time=1.0, step_size=0.1, overrides={"gain.k": "-1", "integ.x0": "1"}, progress=False)
+    assert r.data[-1, r.columns.index("integ.x")] == pytest.approx(0.9 ** 10, rel=1e-12)
+
+
+def test_reuse_with_reset_is_deterministic(tmp_path, test_fmus):
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        a = sim.run(stop_time=0.2, step_size=0.01).data
+        b = sim.run(stop_time=0.2, step_size=0.01, overrides={"gain.k": 4.0}).data
+        c = sim.run(stop_time=0.2, step_size=0.01).data
+    assert np.array_equal(a, c)
+    assert not np.array_equal(a, b)
+
+
+def test_interrupted_run_leaves_readable_partial_csv(tmp_path, test_fmus, monkeypatch):
+    original = master._CsvWriter.add
+
+    def add(self, row):
+        if self.rows == 1500:
+            raise KeyboardInterrupt
+        original(self, row)
+
+    monkeypatch.setattr(master._CsvWriter, "add", add)
+    out = tmp_path / "res.csv"
+    out.write_text("previous result\n")
+    with pytest.raises(KeyboardInterrupt):
+        simulate(chain(tmp_path, test_fmus), stop_time=3.0, step_size=0.001, output=out, progress=False)
+    assert out.read_text() == "previous result\n"          # the old final file is untouched
+    partial = tmp_path / "res.partial.csv"
+    data = read_csv(partial)
+    assert len(data) == 1500 and data["time"][-1] == pytest.approx(1.499)
+    assert list(data.dtype.names)[:1] == ["time"]
+
+
+def test_failing_fmu_mid_run(tmp_path, test_fmus):
+    out = tmp_path / "fail.csv"
+    with pytest.raises(FtlmError, match=r"component integ: fmi2DoStep returned (discard|error) at t = 0\.3\d* s.*partial"):
+        simulate(chain(tmp_path, test_fmus), stop_time=1.0, step_size=0.01, output=out,
+                 overrides={"integ.fail_at": 0.305}, progress=False)
+    assert not out.exists()
+    data = read_csv(tmp_path / "fail.partial.csv")
+    assert data["time"][-1] == pytest.approx(0.30)
+    assert data["integ.x"][-1] == pytest.approx(0.60)
+
+
+def test_successful_csv_is_fmpy_readable_and_atomic(tmp_path, test_fmus):
+    out = tmp_path / "ok.csv"
+    r = simulate(chain(tmp_path, test_fmus), stop_time=0.05, step_size=0.01, output=out,
+                 signals=["integ.x", "gain.y"], progress=False)
+    assert r.output == out and not (tmp_path / "ok.partial.csv").exists()
+    assert out.read_text().splitlines()[0] == '"time","integ.x","gain.y"'
+    data = read_csv(out)
+    assert np.allclose(data["time"], np.arange(6) * 0.01)
+    assert data["integ.x"][-1] == pytest.approx(0.1)
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"overrides": {"gain.nope": 1}}, "component gain has no variable 'nope'"),
+    ({"overrides": {"ghost.k": 1}}, "not 'component.variable'"),
+    ({"overrides": {"gain.k": "abc"}}, "not a valid Real"),
+    ({"step_size": -1.0}, "step size must be a positive"),
+    ({"step_size": float("nan")}, "step size must be a positive"),
+    ({"stop_time": -1.0}, "stop time"),
+    ({"parameter_set": "nope"}, "parameter set 'nope'"),
+    ({"signals": ["gain.zzz"]}, "--signals"),
+])
+def test_bad_run_arguments(tmp_path, test_fmus, kwargs, message):
+    with pytest.raises(FtlmError, match=message):
+        simulate(chain(tmp_path, test_fmus), progress=False, **kwargs)
+
+
+def test_parse_override():
+    assert parse_override("controller.K11_1=40") == ("controller.K11_1", "40")
+    for bad in ("K11_1=3", "controller.K11_1", "controller.K11_1=", ".x=1"):
+        with pytest.raises(FtlmError):
+            parse_override(bad)
