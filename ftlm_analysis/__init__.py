@@ -1,0 +1,1 @@
+"""Analysis of closed-loop runs: metrics, the comparison job and its figures."""
