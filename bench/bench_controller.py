@@ -1,0 +1,48 @@
+"""Median / p99 of compute + advance per communication step (time.perf_counter_ns).
+
+Run:  .venv/bin/python bench/bench_controller.py [--samples 20000]
+Inputs: a closed loop on a double-integrator pair (m = 0.23, 0.0094 kg m^2, +-1 N.m
+deadzone) tracking the default square references at dt = 1 ms, so S, S_tau and the
+weights take realistic values; only the controller calls are timed.
+"""
+import argparse
+import platform
+import time
+
+import numpy as np
+
+from ftlm_controller import FixedTimeController, PSFController, ReferenceGenerator
+
+
+def run(ctrl, n, dt=1e-3, masses=(0.23, 0.0094)):
+    ref = ReferenceGenerator()
+    m = np.asarray(masses)
+    q = np.zeros(2); v = np.zeros(2)
+    times = np.empty(n, dtype=np.int64)
+    for k in range(n):
+        p, pv, pa = ref.evaluate_scalars(k * dt)
+        qs, vs = q.tolist(), v.tolist()
+        t0 = time.perf_counter_ns()
+        tau = ctrl.compute(qs, vs, p, pv, pa)
+        ctrl.advance(dt)
+        times[k] = time.perf_counter_ns() - t0
+        u = np.where(tau >= 1, tau - 1, np.where(tau <= -1, tau + 1, 0.0))
+        a = u / m
+        q = q + v * dt + 0.5 * a * dt * dt
+        v = v + a * dt
+    return times
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--samples", type=int, default=20000)
+    args = ap.parse_args()
+    print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
+    for name, ctrl in (("fixed-time", FixedTimeController()), ("PSF", PSFController())):
+        t = run(ctrl, args.samples) / 1000.0
+        print(f"{name:10s} compute+advance over {args.samples} steps: median {np.median(t):6.1f} us, "
+              f"p99 {np.percentile(t, 99):6.1f} us, max {t.max():7.1f} us")
+
+
+if __name__ == "__main__":
+    main()

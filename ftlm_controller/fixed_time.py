@@ -1,0 +1,475 @@
+"""The paper's neural-network fixed-time law (Section 3.1), per joint, in discrete time.
+
+Reading of the equations (each stated in docs/controller.md as well):
+
+* Per-joint form. The rig has two actuators, so Q -> theta (2 joint angles, the
+  angles the adapter feeds, normally the hub angles) and every vector equation is
+  applied per joint i with the per-joint gains of Section 4.1 (k_b = [0.6, 0.4]
+  is per joint). f1_i^T f1_i -> f1_i^2, |f2| -> |f2_i|.
+* eq. 12  f1_i = theta_i - theta_d_i
+* eq. 15  L1_i = 1/2 ln(k_b_i^2 / (k_b_i^2 - f1_i^2))  (constant k_b: k_b' = 0, a = 0 in eq. 16)
+* eq. 14  lambda1_i = -K11_i g_i L1_i^(1/2) - K12_i g_i L1_i^2 + theta_d_i' - (1/2 + mu_i) f1_i,
+          g_i = f1_i (k_b_i^2 - f1_i^2) / D_i,  D_i = max(f1_i^2, vartheta1_i)  (Remark 2:
+          f1^T f1 is replaced by vartheta1 where f1^T f1 < vartheta1).
+          L1^(1/2) is computed as |f1| h(f1^2/k_b^2) with h a series-safe form of
+          sqrt(-ln(1-u)/(2 k_b^2 u)), so there is no 0/0 anywhere and lambda1 -> theta_d'
+          continuously as f1 -> 0 (including f1 = 0 exactly and f1^2 underflowing to 0).
+* lambda1' (needed in S): the analytic derivative along the trajectory,
+          lambda1_i' = (d lambda1_i / d f1_i) (theta_i' - theta_d_i') + theta_d_i'',
+          with f1' = theta' - theta_d' measured (= f2 + lambda1 - theta_d', eq. 17).
+          The K11 term's derivative contains g (L1^(1/2))' = |f1| / (2 h D), which is
+          finite and -> 0 at f1 = 0 (the sign-like derivative of L1^(1/2) is multiplied by
+          g -> 0 inside the smoothing band). d lambda1/d f1 jumps at f1^2 = vartheta1
+          because the smoothing of Remark 2 has a kink there (D = max(.)): lambda1 is
+          continuous, lambda1' is bounded with a finite jump.
+* eq. 13  f2_i = theta_i' - lambda1_i
+* S = [theta(2), theta'(2), lambda1(2), lambda1'(2)], S_tau = [tau_prev(2), theta(2),
+  theta'(2), lambda1(2)] (eq. 20-21 with 8 inputs = the 2^8 = 256 cube-corner nodes).
+  S_tau contains tau itself, which is what is being computed: the previous sample's
+  torque tau_prev (the torque held over the last step) is used; 0 before the first step.
+* eq. 22 with the leading sign corrected (the stability argument, eq. 26, needs
+  -(1/2) f2^T f2 / (k_b^2 - f1^T f1) - f2^T f2):
+          tau_i = -(1 / (2 (k_b_i^2 - f1_i^2)) + 1) f2_i + psi_i^T Z_i(S) + psi_tau_i^T Z_tau,i(S_tau)
+                  - K21_i sgn_smooth(f2_i) / sqrt(2) - (K22_i / 4) f2_i |f2_i|^2
+  since K21 f2/(f2^T f2) (1/2 f2^T f2)^(1/2) = K21 f2/(sqrt(2) |f2|) and
+  K22 (1/2)^2 f2 f2^T f2 = (K22/4) f2 |f2|^2; then f2^T (.) gives exactly
+  -K21 (1/2 f2^T f2)^(1/2) - K22 (1/2 f2^T f2)^2 of eq. 26.
+  sgn_smooth(f2) = f2/|f2| if f2^2 >= vartheta2 else f2/sqrt(vartheta2)  (Remark 3).
+* eqs. 32-33  psi_i' = -Gamma_i [Z_i(S) f2_i + psi_i |psi_i|^2 + sigma_i psi_i], same for
+  psi_tau_i with Z_tau,i(S_tau), Gamma_tau_i, sigma_tau_i. One 256-weight vector per joint and
+  network; Gamma = Gamma_i I_256 (Section 4.1).
+
+Discrete time. ``compute`` evaluates the law at a communication point from the
+measurements there (direct feedthrough) without touching the adaptive state;
+the torque is held over [t, t + dt]. ``advance(dt)`` integrates eqs. 32-33 over
+the step with Z(S), Z(S_tau), f2 of the last compute held (zero-order hold, as for
+the torque) and stores the last torque as tau_prev.
+
+Adaptation integrator: backward (implicit) Euler solved exactly. With b = Z f2
+held and c = dt Gamma, psi_new = psi - c (b + psi_new (sigma + |psi_new|^2)), i.e.
+psi_new = v / (1 + c (sigma + r^2)), v = psi - c b, where r = |psi_new| is the unique
+positive root of c r^3 + (1 + c sigma) r = |v| (a monotone cubic, closed form).
+It is unconditionally stable, monotone (no period-2 oscillation of the cubic
+leakage for large c |psi|^2, which semi-implicit/exponential-Euler steps with the
+norm frozen at the old value show), keeps the continuous law's equilibrium
+exactly and is first-order accurate (local error O(dt^2)).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .gains import BARRIER_SATURATE, FixedTimeGains
+from .rbf import N_NODES, GaussianRBFBank
+
+__all__ = [
+    "BarrierViolation",
+    "BARRIER_SATURATION_FRACTION",
+    "barrier",
+    "barrier_terms",
+    "virtual_control",
+    "smooth_sign",
+    "implicit_leakage_step",
+    "FixedTimeController",
+]
+
+BARRIER_SATURATION_FRACTION = 1.0 - 1e-3
+"""barrier_guard = 1: inside the barrier terms f1 is clipped to +-(1 - 1e-3) k_b.
+
+This bounds the barrier gain 1/(2 (k_b^2 - f1^2)) + 1 by about 250/k_b^2 + 1
+(about 700 for k_b = 0.6 rad, 1560 for 0.4 rad) and L1 by about 3.1, large enough
+to act as a strong barrier, small enough to keep the torque finite and the
+discrete loop from being dominated by a 1e6-scale gain. The clip is applied
+whenever |f1| > 0.999 k_b (not only beyond k_b), so the saturated law is
+continuous in f1; status 1 is reported only for |f1| >= k_b."""
+
+_SQRT2 = math.sqrt(2.0)
+_SERIES_U = 1e-4   # below this u = f1^2/k_b^2, -ln(1-u)/u is evaluated by its series
+
+
+class BarrierViolation(ValueError):
+    """|f1_i| >= k_b_i: the barrier Lyapunov function (eq. 15) is undefined."""
+
+
+def _log_ratio(u: float) -> float:
+    """-ln(1 - u)/u for 0 <= u < 1, series near 0 (error < u^4/5 relative)."""
+    if u < _SERIES_U:
+        return 1.0 + u * (0.5 + u * (1.0 / 3.0 + u * 0.25))
+    return -math.log1p(-u) / u
+
+
+def barrier(f1: float, k_b: float) -> float:
+    """Eq. 15, per joint: L1 = 1/2 ln(k_b^2 / (k_b^2 - f1^2)), for |f1| < k_b."""
+    u = (f1 * f1) / (k_b * k_b)
+    return 0.5 * u * _log_ratio(u)
+
+
+def barrier_terms(f1, k_b, K11, K12, vartheta1):
+    """The barrier part of eq. 14, -K11 g L1^(1/2) - K12 g L1^2 (Remark 2 smoothing),
+    with its derivative with respect to f1 and L1 (eq. 15). Requires |f1| < k_b.
+
+    Returns ``(terms, dterms_df1, L1)``; finite and continuous through f1 = 0 with no
+    division by f1 (L1^(1/2) = |f1| h, g (L1^(1/2))' = |f1| / (2 h D), g (L1^2)' = 2 L1 f1^2 / D).
+    """
+    kb2 = k_b * k_b
+    e2 = f1 * f1
+    u = e2 / kb2
+    ratio = _log_ratio(u)
+    L1 = 0.5 * u * ratio                   # eq. 15
+    h = math.sqrt(ratio / (2.0 * kb2))     # L1^(1/2) = |f1| h
+    sqrt_L1 = abs(f1) * h
+    if e2 >= vartheta1:
+        D = e2
+        dg = -kb2 / e2 - 1.0               # d/df1 of (kb2 - f1^2)/f1
+    else:
+        D = vartheta1
+        dg = (kb2 - 3.0 * e2) / vartheta1  # d/df1 of f1 (kb2 - f1^2)/vartheta1
+    g = f1 * (kb2 - e2) / D
+    L1sq = L1 * L1
+    terms = -K11 * g * sqrt_L1 - K12 * g * L1sq
+    dterms = (-K11 * (dg * sqrt_L1 + abs(f1) / (2.0 * h * D))
+              - K12 * (dg * L1sq + 2.0 * L1 * e2 / D))
+    return terms, dterms, L1
+
+
+def virtual_control(f1, k_b, K11, K12, mu, vartheta1, dtheta_d):
+    """Eq. 14 per joint with the Remark 2 smoothing, and its derivative with respect to f1.
+
+    lambda1 = -K11 g L1^(1/2) - K12 g L1^2 + theta_d' - (1/2 + mu) f1,
+    g = f1 (k_b^2 - f1^2) / max(f1^2, vartheta1).
+    Returns ``(lambda1, dlambda1_df1, L1)``. Requires |f1| < k_b. Finite and
+    continuous through f1 = 0 (lambda1 -> theta_d'); no division by f1 anywhere.
+    lambda1' along the trajectory is dlambda1_df1 * (theta' - theta_d') + theta_d''.
+    """
+    terms, dterms, L1 = barrier_terms(f1, k_b, K11, K12, vartheta1)
+    return terms + dtheta_d - (0.5 + mu) * f1, dterms - (0.5 + mu), L1
+
+
+def smooth_sign(f2: float, vartheta2: float) -> float:
+    """Remark 3: f2/|f2| where f2^2 >= vartheta2, else f2/sqrt(vartheta2)."""
+    if f2 * f2 >= vartheta2:
+        return 1.0 if f2 > 0 else -1.0
+    return f2 / math.sqrt(vartheta2)
+
+
+def _cubic_root(c: float, a: float, q: float) -> float:
+    """Positive root r of c r^3 + a r = q (c >= 0, a > 0, q >= 0); cancellation-free Cardano."""
+    if q <= 0.0:
+        return 0.0
+    if c == 0.0:
+        return q / a
+    p = a / c
+    qq = q / c
+    if p > 1e100:                          # c negligible: r = q/a to machine precision
+        return q / a
+    s = math.sqrt(0.25 * qq * qq + p * p * p / 27.0)
+    A = math.cbrt(0.5 * qq + s)
+    B = p / (3.0 * A)
+    return qq / (A * A + A * B + B * B)
+
+
+def implicit_leakage_step(psi: np.ndarray, forcing: np.ndarray, gamma: float, sigma: float, dt: float) -> np.ndarray:
+    """One backward-Euler step of psi' = -gamma (forcing + psi |psi|^2 + sigma psi), forcing held.
+
+    Reference (allocating) form of the integrator used by FixedTimeController.advance.
+    """
+    c = dt * gamma
+    v = np.asarray(psi, dtype=float) - c * np.asarray(forcing, dtype=float)
+    r = _cubic_root(c, 1.0 + c * sigma, float(np.sqrt(np.dot(v, v))))
+    return v / (1.0 + c * (sigma + r * r))
+
+
+class FixedTimeController:
+    """Two-joint fixed-time controller (eqs. 12-15, 22, 32-33) for a co-simulation adapter.
+
+    Usage per communication point t::
+
+        tau = ctrl.compute(theta, dtheta, theta_d, dtheta_d, ddtheta_d)  # any number of times
+        ctrl.advance(dt)                                                  # once, when [t, t+dt] is taken
+
+    ``compute`` does not change the adaptive state (weights, tau_prev); it only
+    overwrites the held quantities and diagnostics of the last call.
+    All vector arguments are length-2 sequences [joint 1, joint 2] in rad, rad/s, rad/s^2.
+
+    Diagnostics after compute (tuples (joint 1, joint 2) of floats, rebound by each compute):
+    ``f1, f2, lambda1, dlambda1, barrier_L1, nn_dynamics (psi_i^T Z_i(S)),
+    nn_deadzone (psi_tau_i^T Z_tau,i(S_tau)), tau``; ``weight_norm, weight_tau_norm``
+    (current weights); ``barrier_status`` (0 ok, 1 = some |f1_i| >= k_b_i at the last
+    compute) and ``barrier_message`` ('' when ok).
+    """
+
+    def __init__(self, gains: FixedTimeGains | None = None) -> None:
+        self.gains = gains if gains is not None else FixedTimeGains()
+        g = self.gains
+        self._k_b = g.pair("k_b")
+        self._K11 = g.pair("K11")
+        self._K12 = g.pair("K12")
+        self._K21 = g.pair("K21")
+        self._K22 = g.pair("K22")
+        self._mu = g.pair("mu")
+        self._v1 = g.pair("vartheta1")
+        self._v2 = g.pair("vartheta2")
+        self._sqrt_v2 = tuple(math.sqrt(v) for v in self._v2)
+        # rows: [psi_1, psi_2, psi_tau_1, psi_tau_2]
+        self._gamma = g.pair("Gamma") + g.pair("Gamma_tau")
+        self._sigma = g.pair("sigma") + g.pair("sigma_tau")
+        self._saturate = g.barrier_guard == BARRIER_SATURATE
+        # Basis layers. Z_i(S) depends on joint i only through xi_i; when xi_1 = xi_2 and
+        # xi_tau_1 = xi_tau_2 (both paper sets) only 2 distinct layers are evaluated.
+        self._shared = g.xi_1 == g.xi_2 and g.xi_tau_1 == g.xi_tau_2
+        m = 2 if self._shared else 4
+        self._m = m
+        self._zrow = (0, 0, 1, 1) if self._shared else (0, 1, 2, 3)   # layer of weight row k
+        self._bank = GaussianRBFBank((g.xi_1, g.xi_tau_1) if self._shared
+                                     else (g.xi_1, g.xi_2, g.xi_tau_1, g.xi_tau_2))
+        # One buffer: rows 0-3 the weights [psi_1, psi_2, psi_tau_1, psi_tau_2], rows 4.. the
+        # held layers Z; one Gram product WZ WZ^T gives psi.Z, |psi|^2 and |Z|^2.
+        # Double-buffered so that advance is one product W_new = M @ WZ into the other buffer.
+        self._bufs = (np.zeros((4 + m, N_NODES)), np.zeros((4 + m, N_NODES)))
+        self._views = tuple((b, b[:4], b[4:], b.T) for b in self._bufs)
+        self._cur = 0
+        self._WZ, self._W, self._Z, self._WZT = self._views[0]
+        self._gram = np.zeros((4 + m, 4 + m))
+        self._M = np.zeros((4, 4 + m))
+        self._M_flat = self._M.reshape(-1)
+        self._M_template = [0.0] * (4 * (4 + m))
+        self._M_diag = tuple(k * (4 + m) + k for k in range(4))
+        self._M_forc = tuple(k * (4 + m) + 4 + self._zrow[k] for k in range(4))
+        self._tau_prev = [0.0, 0.0]                 # torque held over the last step (S_tau)
+        self._wnorm = [0.0, 0.0, 0.0, 0.0]          # |rows of W| after the last advance
+        # held quantities of the last compute
+        self._held_f2 = [0.0, 0.0]
+        self._held_tau = [0.0, 0.0]
+        self._held_nn = [0.0, 0.0, 0.0, 0.0]        # psi_k . Z_k
+        self._held_zz = [0.0, 0.0, 0.0, 0.0]        # |Z_k|^2
+        self._held_ww = [0.0, 0.0, 0.0, 0.0]        # |psi_k|^2
+        self._held_valid = False
+        # diagnostics of the last compute: tuples (joint 1, joint 2)
+        self.f1 = self.f2 = self.lambda1 = self.dlambda1 = self.barrier_L1 = (0.0, 0.0)
+        self.nn_dynamics = self.nn_deadzone = self.tau = (0.0, 0.0)
+        self.barrier_status = 0
+        self.barrier_message = ""
+
+    # ------------------------------------------------------------------ law
+    def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d) -> np.ndarray:
+        """Torque [N.m] (new array, shape (2,)) at this communication point. Does not
+        change weights or tau_prev. Raises BarrierViolation (barrier_guard 0) when some
+        |f1_i| >= k_b_i, ValueError on non-finite torque (e.g. NaN inputs)."""
+        th = (float(theta[0]), float(theta[1]))
+        dth = (float(dtheta[0]), float(dtheta[1]))
+        thd = (float(theta_d[0]), float(theta_d[1]))
+        dthd = (float(dtheta_d[0]), float(dtheta_d[1]))
+        ddthd = (float(ddtheta_d[0]), float(ddtheta_d[1]))
+
+        if not math.isfinite(th[0] + th[1] + dth[0] + dth[1] + thd[0] + thd[1]
+                             + dthd[0] + dthd[1] + ddthd[0] + ddthd[1]):
+            raise ValueError(f"fixed-time controller: non-finite input (theta={th}, dtheta={dth}, "
+                                 f"theta_d={thd}, dtheta_d={dthd}, ddtheta_d={ddthd})")
+        f1 = [th[0] - thd[0], th[1] - thd[1]]               # eq. 12
+        status = 0
+        message = ""
+        lam = [0.0, 0.0]
+        dlam = [0.0, 0.0]
+        L1 = [0.0, 0.0]
+        gain = [0.0, 0.0]
+        for i in (0, 1):
+            e = f1[i]
+            kb = self._k_b[i]
+            if not abs(e) < kb:
+                status = 1
+                message += (f"{'; ' if message else ''}barrier violated on joint {i + 1}: "
+                            f"|f1_{i + 1}| = |{th[i]!r} - {thd[i]!r}| = {abs(e)!r} rad >= k_b_{i + 1} = {kb!r} rad")
+            ec = e
+            if self._saturate:
+                lim = BARRIER_SATURATION_FRACTION * kb
+                if abs(e) > lim:
+                    ec = math.copysign(lim, e)
+            elif status and not abs(e) < kb:
+                continue                                     # raises below
+            bt, dbt, L1[i] = barrier_terms(ec, kb, self._K11[i], self._K12[i], self._v1[i])
+            if ec != e:
+                dbt = 0.0                                    # saturated barrier terms are flat in f1
+            lam[i] = bt + dthd[i] - (0.5 + self._mu[i]) * e  # eq. 14
+            dlam[i] = (dbt - (0.5 + self._mu[i])) * (dth[i] - dthd[i]) + ddthd[i]  # lambda1'
+            gain[i] = 0.5 / (kb * kb - ec * ec) + 1.0
+        self.barrier_status = status
+        self.barrier_message = message
+        if status and not self._saturate:
+            self.f1 = tuple(f1)
+            self._held_valid = False
+            raise BarrierViolation(message)
+
+        f2 = [dth[0] - lam[0], dth[1] - lam[1]]             # eq. 13
+        self._held_valid = False                             # until this compute completes
+        tp = self._tau_prev
+        S = [th[0], th[1], dth[0], dth[1], lam[0], lam[1], dlam[0], dlam[1]]
+        S_tau = [tp[0], tp[1], th[0], th[1], dth[0], dth[1], lam[0], lam[1]]
+        self._bank.evaluate_lists((S, S_tau) if self._shared else (S, S, S_tau, S_tau), self._Z)
+        G = np.dot(self._WZ, self._WZT, out=self._gram).tolist()
+        if self._shared:
+            nn = [G[0][4], G[1][4], G[2][5], G[3][5]]
+            z0, z1 = G[4][4], G[5][5]
+            self._held_zz = [z0, z0, z1, z1]
+        else:
+            nn = [G[0][4], G[1][5], G[2][6], G[3][7]]
+            self._held_zz = [G[4][4], G[5][5], G[6][6], G[7][7]]
+        self._held_nn = nn
+        self._held_ww = [G[0][0], G[1][1], G[2][2], G[3][3]]
+
+        tau = [0.0, 0.0]
+        for i in (0, 1):
+            x = f2[i]
+            v2 = self._v2[i]
+            if x * x >= v2:
+                sg = 1.0 if x > 0 else -1.0
+            else:
+                sg = x / self._sqrt_v2[i]
+            tau[i] = (-gain[i] * x + nn[i] + nn[2 + i]
+                      - self._K21[i] * sg / _SQRT2
+                      - 0.25 * self._K22[i] * x * x * x)    # eq. 22, sign corrected
+        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
+            raise ValueError(f"fixed-time controller: non-finite torque {tau} "
+                             f"(theta={th}, dtheta={dth}, theta_d={thd}, dtheta_d={dthd}, ddtheta_d={ddthd})")
+
+        self._held_f2 = f2
+        self._held_tau = tau
+        self._held_valid = True
+        self.f1 = (f1[0], f1[1])
+        self.f2 = (f2[0], f2[1])
+        self.lambda1 = (lam[0], lam[1])
+        self.dlambda1 = (dlam[0], dlam[1])
+        self.barrier_L1 = (L1[0], L1[1])
+        self.nn_dynamics = (nn[0], nn[1])
+        self.nn_deadzone = (nn[2], nn[3])
+        self.tau = (tau[0], tau[1])
+        return np.array(tau)
+
+    # ----------------------------------------------------------- adaptation
+    def advance(self, dt: float) -> None:
+        """Take the step [t, t + dt]: integrate eqs. 32-33 with the last compute's Z, Z_tau
+        and f2 held (backward Euler, exact cubic solve), then tau_prev <- last torque."""
+        if not self._held_valid:
+            raise RuntimeError("advance() called before compute(): nothing to hold over the step")
+        dt = float(dt)
+        if not (dt >= 0.0 and math.isfinite(dt)):
+            raise ValueError(f"advance: dt = {dt!r} must be finite and >= 0")
+        f2 = self._held_f2
+        nn = self._held_nn
+        zz = self._held_zz
+        ww = self._held_ww
+        gam = self._gamma
+        sig = self._sigma
+        Mv = list(self._M_template)
+        diag = self._M_diag
+        forc = self._M_forc
+        for k in range(4):
+            ck = dt * gam[k]
+            cf = ck * f2[k & 1]
+            # |v|^2 = |psi - c f2 Z|^2 from the held Gram entries (weights unchanged since compute)
+            vsq = ww[k] - 2.0 * cf * nn[k] + cf * cf * zz[k]
+            a = 1.0 + ck * sig[k]
+            r = _cubic_root(ck, a, math.sqrt(vsq) if vsq > 0.0 else 0.0)
+            self._wnorm[k] = r
+            sk = 1.0 / (a + ck * r * r)
+            Mv[diag[k]] = sk
+            Mv[forc[k]] = -sk * cf
+        self._M_flat[:] = Mv
+        # psi_new = (psi - c f2 Z) / (1 + c (sigma + r^2)) for the 4 rows, written to the other buffer
+        nxt = 1 - self._cur
+        view = self._views[nxt]
+        np.dot(self._M, self._WZ, out=view[1])
+        view[2][...] = self._Z                               # held Z moves along (state consistency)
+        self._cur = nxt
+        self._WZ, self._W, self._Z, self._WZT = view
+        self._tau_prev = list(self._held_tau)
+
+    # ------------------------------------------------------------ state
+    @property
+    def weights(self) -> np.ndarray:
+        """Copy of psi, shape (2, 256): row i = joint i+1."""
+        return self._W[:2].copy()
+
+    @property
+    def weights_tau(self) -> np.ndarray:
+        """Copy of psi_tau, shape (2, 256)."""
+        return self._W[2:].copy()
+
+    @property
+    def weight_norm(self) -> np.ndarray:
+        """|psi_i| per joint."""
+        return np.array(self._wnorm[:2])
+
+    @property
+    def weight_tau_norm(self) -> np.ndarray:
+        """|psi_tau_i| per joint."""
+        return np.array(self._wnorm[2:])
+
+    @property
+    def tau_prev(self) -> np.ndarray:
+        """Torque held over the last step (the tau entry of S_tau)."""
+        return np.array(self._tau_prev)
+
+    def get_state(self) -> dict:
+        """Copies of everything later outputs depend on (restore with set_state: bit-exact)."""
+        return {
+            "psi": self._W[:2].copy(),
+            "psi_tau": self._W[2:].copy(),
+            "weight_norms": np.array(self._wnorm),
+            "tau_prev": np.array(self._tau_prev),
+            "held_Z": self._Z.copy(),
+            "held_f2": np.array(self._held_f2),
+            "held_tau": np.array(self._held_tau),
+            "held_nn": np.array(self._held_nn),
+            "held_zz": np.array(self._held_zz),
+            "held_ww": np.array(self._held_ww),
+            "held_valid": bool(self._held_valid),
+        }
+
+    def set_state(self, state: dict) -> None:
+        """Restore a ``get_state()`` snapshot (values are copied)."""
+        psi = np.asarray(state["psi"], dtype=float)
+        psi_tau = np.asarray(state["psi_tau"], dtype=float)
+        Z = np.asarray(state["held_Z"], dtype=float)
+        if psi.shape != (2, N_NODES) or psi_tau.shape != (2, N_NODES) or Z.shape != self._Z.shape:
+            raise ValueError(f"set_state: psi/psi_tau must be (2, 256) and held_Z {self._Z.shape}")
+        self._W[:2] = psi
+        self._W[2:] = psi_tau
+        self._Z[...] = Z
+        self._wnorm = [float(x) for x in state["weight_norms"]]
+        self._tau_prev = [float(x) for x in state["tau_prev"]]
+        self._held_f2 = [float(x) for x in state["held_f2"]]
+        self._held_tau = [float(x) for x in state["held_tau"]]
+        self._held_nn = [float(x) for x in state["held_nn"]]
+        self._held_zz = [float(x) for x in state["held_zz"]]
+        self._held_ww = [float(x) for x in state["held_ww"]]
+        self._held_valid = bool(state["held_valid"])
+
+    def reset(self) -> None:
+        """Zero weights (Section 4.1 initial weights), tau_prev = 0, no held quantities."""
+        for b in self._bufs:
+            b[...] = 0.0
+        self._wnorm = [0.0, 0.0, 0.0, 0.0]
+        self._tau_prev = [0.0, 0.0]
+        self._held_f2 = [0.0, 0.0]
+        self._held_tau = [0.0, 0.0]
+        self._held_nn = [0.0, 0.0, 0.0, 0.0]
+        self._held_zz = [0.0, 0.0, 0.0, 0.0]
+        self._held_ww = [0.0, 0.0, 0.0, 0.0]
+        self._held_valid = False
+        self.f1 = self.f2 = self.lambda1 = self.dlambda1 = self.barrier_L1 = (0.0, 0.0)
+        self.nn_dynamics = self.nn_deadzone = self.tau = (0.0, 0.0)
+        self.barrier_status = 0
+        self.barrier_message = ""
+
+    def diagnostics(self) -> dict:
+        """Copies of the diagnostics of the last compute (convenience, allocates)."""
+        return {
+            "f1": self.f1, "f2": self.f2, "lambda1": self.lambda1,
+            "dlambda1": self.dlambda1, "barrier_L1": self.barrier_L1,
+            "nn_dynamics": self.nn_dynamics, "nn_deadzone": self.nn_deadzone,
+            "weight_norm": tuple(self._wnorm[:2]), "weight_tau_norm": tuple(self._wnorm[2:]),
+            "tau": self.tau, "barrier_status": self.barrier_status,
+            "barrier_message": self.barrier_message,
+        }
