@@ -14,11 +14,12 @@ from pathlib import Path
 HERE = Path(__file__).resolve().parent
 ROOT = HERE.parent
 
-# model name -> (slave script, packages shipped in resources/)
+# model name -> (slave script, what it needs at run time besides fmi_adapter.py),
+# paths relative to the repository root; all of it goes into resources/.
 MODELS = {
     "FTLMPlant": ("plant_slave.py", ("ftlm_plant",)),
-    "FixedTimeController": ("fixed_time_slave.py", ("ftlm_controller",)),
-    "PSFController": ("psf_slave.py", ("ftlm_controller",)),
+    "FixedTimeController": ("fixed_time_slave.py", ("ftlm_controller", "fmu_src/controller_io.py")),
+    "PSFController": ("psf_slave.py", ("ftlm_controller", "fmu_src/controller_io.py")),
     "Reference": ("reference_slave.py", ("ftlm_controller",)),
 }
 
@@ -27,10 +28,10 @@ def build_fmu(model: str, out_dir: Path) -> Path:
     """Build one FMU into ``out_dir`` and return its path."""
     from pythonfmu.builder import FmuBuilder
 
-    script, packages = MODELS[model]
+    script, shipped = MODELS[model]
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    project_files = [HERE / "fmi_adapter.py"] + [ROOT / name for name in packages]
+    project_files = [HERE / "fmi_adapter.py"] + [ROOT / name for name in shipped]
     # pythonfmu prints nothing useful on success; keep the CLI output ours.
     with contextlib.redirect_stdout(io.StringIO()):
         path = FmuBuilder.build_FMU(

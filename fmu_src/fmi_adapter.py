@@ -86,8 +86,8 @@ class AdapterSlave(Fmi2Slave):
     * ``configure(parameters: dict)``: build the package objects from the
       parameter values; raise ``ValueError`` naming a bad parameter;
     * ``compute_outputs()``: write outputs from the current inputs and state
-      (called lazily before a getReal after inputs changed, and after each
-      step);
+      (after initialization and each step; for a feedthrough slave lazily,
+      at the first getReal after its inputs changed);
     * ``advance(time, step_size)``: advance the package objects over one
       communication step; return ``None`` or an error message;
     * ``package_state()`` / ``restore_package_state(state)``: copies of the
@@ -181,14 +181,16 @@ class AdapterSlave(Fmi2Slave):
             return False
         try:
             problem = self.advance(current_time, step_size)
-            if not problem:
+            if not problem and not self.feedthrough:
                 self.compute_outputs()
         except Exception as error:  # no exception may reach pythonfmu (see above)
             problem = f"{type(error).__name__}: {error}"
         if problem:
             self.log(f"t = {current_time!r}: {problem}", Fmi2Status.error)
             return False
-        self.outputs_stale = False
+        # A feedthrough slave's outputs follow the next inputs: computed
+        # lazily, once those are set (or on a getReal without new inputs).
+        self.outputs_stale = self.feedthrough
         return True
 
     def _refresh_outputs(self) -> bool:
@@ -224,7 +226,8 @@ class AdapterSlave(Fmi2Slave):
         store = self.values
         for vr, value in zip(vrs, values):
             store[vr] = value
-        self.outputs_stale = self.feedthrough
+        if self.feedthrough:
+            self.outputs_stale = True
 
     def get_integer(self, vrs):
         self.get_real(())

@@ -7,6 +7,8 @@ import sys
 import traceback
 from pathlib import Path
 
+from ftlm_analysis import compare
+
 from .errors import FtlmError
 
 __all__ = ["main", "build_parser"]
@@ -42,29 +44,15 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="describe an SSP package")
     i.add_argument("ssp", type=Path)
 
-    c = sub.add_parser("compare", help="compare simulation results (ftlm_analysis)")
-    try:
-        from ftlm_analysis import compare as _compare  # noqa: F401
-        _compare.add_arguments(c)
-    except ImportError:
-        c.add_argument("args", nargs=argparse.REMAINDER)
+    c = sub.add_parser("compare", help="the main job: run both controllers, write metrics and figures")
+    compare.add_arguments(c)
     return p
 
 
 def _cmd_build(args):
-    from . import systems
-    from .writer import build_ssp
+    from .build import build_all
 
-    try:
-        from fmu_src.build import build_fmus
-    except ImportError as e:
-        raise FtlmError(f"build: fmu_src.build.build_fmus is not available ({e})") from None
-    out = Path(args.output_dir)
-    fmus = build_fmus(out / "fmus")
-    fmu_dir = {Path(p).parent for p in fmus.values()}
-    fmu_dir = fmu_dir.pop() if len(fmu_dir) == 1 else out / "fmus"
-    for system in (systems.FTLM, systems.FTLM_PSF):
-        path = build_ssp(system, fmu_dir, out / f"{system.name}.ssp")
+    for path in build_all(Path(args.output_dir)).values():
         print(path)
     return 0
 
@@ -109,10 +97,6 @@ def _cmd_info(args):
 
 
 def _cmd_compare(args):
-    try:
-        from ftlm_analysis import compare
-    except ImportError as e:
-        raise FtlmError(f"compare: ftlm_analysis.compare is not available ({e})") from None
     return compare.run(args) or 0
 
 

@@ -88,14 +88,50 @@ def _read_dependencies(unzipdir: Path, md, where: str) -> dict[str, list[str] | 
     return deps
 
 
+class _Log:
+    """The FMU's log messages, kept per component (fmi2CallbackLogger).
+
+    Messages at status warning or worse are also echoed to stderr, prefixed
+    with the component's name; the last error explains a failed call.
+    """
+
+    def __init__(self, name):
+        from fmpy import calloc, free
+        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
+        from fmpy.logging import addLoggerProxy
+
+        self.name = name
+        self.errors: list[str] = []
+        self.callbacks = fmi2CallbackFunctions()
+        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._receive)
+        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        addLoggerProxy(ctypes.byref(self.callbacks))   # formats printf-style messages
+
+    def _receive(self, component, instance, status, category, message):
+        text = message.decode("utf-8", "replace") if message else ""
+        if status >= 3:
+            self.errors.append(text)
+        if status >= 1:
+            sys.stderr.write(f"ftlm: {self.name}: [{_STATUS[status] if status < len(_STATUS) else status}] {text}\n")
+
+    def take_error(self) -> str:
+        """The last error logged since the previous call, or ''."""
+        text = self.errors[-1] if self.errors else ""
+        self.errors.clear()
+        return text
+
+
 class _Comp:
     """Per-component run-time data (value references, buffer slices, raw FMI functions)."""
 
-    def __init__(self, spec, fmu, unzipdir):
+    def __init__(self, spec, fmu, unzipdir, log):
         self.spec = spec
         self.name = spec.name
         self.fmu = fmu
         self.unzipdir = unzipdir
+        self.log = log
         f = fmu._functions
         self.get_real = f["fmi2GetReal"]
         self.set_real = f["fmi2SetReal"]
@@ -104,7 +140,9 @@ class _Comp:
 
 def _status_error(comp, func, status, t):
     label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
-    return FtlmError(f"component {comp}: {func} returned {label} at t = {t:.9g} s")
+    reason = comp.log.take_error()
+    return FtlmError(f"component {comp.name}: {func} returned {label} at t = {t:.9g} s"
+                     + (f": {reason}" if reason else ""))
 
 
 class Simulation:
@@ -148,13 +186,14 @@ class Simulation:
             spec = pkg.components[name]
             md = spec.model_description
             unzipdir = pkg.root / ".fmus" / name
+            log = _Log(name)
             try:
                 fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir),
                                 modelIdentifier=md.coSimulation.modelIdentifier, instanceName=name)
-                fmu.instantiate()
+                fmu.instantiate(callbacks=log.callbacks, loggingOn=True)
             except Exception as e:
                 raise FtlmError(f"component {name}: cannot instantiate {spec.source}: {e}") from None
-            self._comps.append(_Comp(spec, fmu, unzipdir))
+            self._comps.append(_Comp(spec, fmu, unzipdir, log))
         self._by_name = {c.name: c for c in self._comps}
         self._build_buffers(signals)
 
@@ -387,6 +426,11 @@ class Simulation:
                 self._check(c, fn, call, t0)
         for c in self._comps:
             self._check(c, "fmi2ExitInitializationMode", c.fmu.exitInitializationMode, t0)
+            # An FMU may log an error yet return OK (pythonfmu cannot return
+            # fmi2Error from initialization): an error logged is a failure.
+            reason = c.log.take_error()
+            if reason:
+                raise FtlmError(f"component {c.name}: initialization failed: {reason}")
 
         writer = _CsvWriter(output, self.columns, flush_rows) if output is not None else _MemoryWriter(self.columns)
         show = progress and sys.stderr.isatty()
@@ -416,7 +460,7 @@ class Simulation:
         except Exception as e:
             status = getattr(e, "status", None)
             if isinstance(status, int):
-                raise _status_error(c.name, fn, status, t) from None
+                raise _status_error(c, fn, status, t) from None
             raise FtlmError(f"component {c.name}: {fn} failed at t = {t:.9g} s: {e}") from None
 
     def _loop(self, t0, t_end, h, n_steps, writer, show):
@@ -441,11 +485,11 @@ class Simulation:
                         c.u1 += c.ofs1
                     s = c.set_real(c.component, c.vr_in1, c.n1, c.u1_ptr)
                     if s > 1:
-                        raise _status_error(c.name, "fmi2SetReal", s, t)
+                        raise _status_error(c, "fmi2SetReal", s, t)
                 if c.ny:
                     s = c.get_real(c.component, c.vr_out, c.ny, c.y_ptr)
                     if s > 1:
-                        raise _status_error(c.name, "fmi2GetReal", s, t)
+                        raise _status_error(c, "fmi2GetReal", s, t)
             # 2. inputs whose sources were evaluated after the component
             for c in comps:
                 if c.n2:
@@ -456,7 +500,7 @@ class Simulation:
                         c.u2 += c.ofs2
                     s = c.set_real(c.component, c.vr_in2, c.n2, c.u2_ptr)
                     if s > 1:
-                        raise _status_error(c.name, "fmi2SetReal", s, t)
+                        raise _status_error(c, "fmi2SetReal", s, t)
             # 3. record
             row[0] = t
             if ncol > 1:
@@ -470,7 +514,7 @@ class Simulation:
             for c in comps:
                 s = c.do_step(c.component, t, dt, 1)
                 if s > 1:
-                    raise _status_error(c.name, "fmi2DoStep", s, t)
+                    raise _status_error(c, "fmi2DoStep", s, t)
             k += 1
             t = t_next
             if show and (k & 255) == 0:

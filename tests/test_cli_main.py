@@ -71,14 +71,3 @@ def test_info(ssp_file, capsys):
     assert "p: resources/p.ssv (bound by the SSD: default)" in out and "q: resources/q.ssv" in out
 
 
-def test_build_without_fmu_sources_is_clear(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "fmu_src.build", None)
-    line = one_error_line(capsys, main(["build", "--output-dir", str(tmp_path)]))
-    assert "fmu_src.build" in line
-
-
-def test_compare_without_analysis_is_clear(capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "ftlm_analysis", None)
-    monkeypatch.setitem(sys.modules, "ftlm_analysis.compare", None)
-    line = one_error_line(capsys, main(["compare"]))
-    assert "ftlm_analysis.compare" in line

@@ -1,0 +1,138 @@
+"""FixedTimeController: the paper's neural-network fixed-time law as an FMI 2.0 co-simulation slave.
+
+A thin adapter over :class:`ftlm_controller.FixedTimeController` (paper
+Section 3, eqs. 12-22 and 32-33; see docs/controller.md). Sampling: the
+torque at a communication point is computed from the inputs at that point
+(direct feedthrough) and held over the step; doStep integrates the adaptation
+laws over the step. Barrier guard (``barrier_guard``): when |f1_i| >= k_b_i,
+mode 0 commands zero torque, logs an error and refuses the step; mode 1 logs
+a warning once and continues with a saturated barrier. ``barrier_status``
+says which happened.
+"""
+import dataclasses
+
+from controller_io import INPUTS, TORQUES, input_slots, read_inputs
+from fmi_adapter import AdapterSlave, Variable
+
+from ftlm_controller import FixedTimeController as FixedTimeLaw
+from ftlm_controller.fixed_time import BarrierViolation
+from ftlm_controller.gains import FixedTimeGains
+from pythonfmu.enums import Fmi2Status
+
+# gain name without joint suffix -> (unit, description); units as in ftlm_controller.gains
+_GAINS = {
+    "K11": ("1/s", "virtual-control gain of the L1^(1/2) term (eq. 14)"),
+    "K12": ("1/s", "virtual-control gain of the L1^2 term (eq. 14)"),
+    "K21": ("N.m", "gain of the smoothed sign term (eq. 22)"),
+    "K22": ("N.m.s3/rad3", "gain of the cubic term (eq. 22)"),
+    "vartheta1": ("rad2", "f1^2 smoothing threshold (Remark 2)"),
+    "vartheta2": ("rad2/s2", "f2^2 smoothing threshold (Remark 3)"),
+    "mu": ("1/s", "virtual-control damping mu (eq. 14)"),
+    "Gamma": ("1/s", "adaptation rate of the dynamics network, Gamma I (eq. 32)"),
+    "Gamma_tau": ("1/s", "adaptation rate of the deadzone network, Gamma_tau I (eq. 33)"),
+    "sigma": ("1", "leakage of the dynamics network (eq. 32)"),
+    "sigma_tau": ("1", "leakage of the deadzone network (eq. 33)"),
+    "xi": ("1", "Gaussian width of Z(S) (eq. 10)"),
+    "xi_tau": ("1", "Gaussian width of Z(S_tau) (eq. 10)"),
+    "k_b": ("rad", "barrier bound on |theta - theta_ref| (eq. 15)"),
+}
+
+# output name -> (unit, description, diagnostics attribute, joint index)
+_DIAGNOSTICS = {}
+for _name, _unit, _text in (
+    ("f1", "rad", "tracking error f1 = theta - theta_ref (eq. 12)"),
+    ("f2", "rad/s", "velocity error f2 = dtheta - lambda1 (eq. 13)"),
+    ("lambda1", "rad/s", "virtual control lambda1 (eq. 14)"),
+    ("dlambda1", "rad/s2", "time derivative of lambda1 along the trajectory"),
+    ("barrier", "1", "barrier Lyapunov value L1 (eq. 15)"),
+    ("nn_dynamics", "N.m", "output psi^T Z(S) of the dynamics network"),
+    ("nn_deadzone", "N.m", "output psi_tau^T Z(S_tau) of the deadzone network"),
+    ("weight_norm", "1", "norm of the dynamics network's weights"),
+    ("weight_tau_norm", "1", "norm of the deadzone network's weights"),
+):
+    for _joint in (1, 2):
+        _DIAGNOSTICS[f"{_name}_{_joint}"] = (_unit, f"{_text}, joint {_joint}", _name, _joint - 1)
+
+_ATTRIBUTE = {"barrier": "barrier_L1", "weight_norm": "weight_norm", "weight_tau_norm": "weight_tau_norm"}
+
+
+def _gain_rows():
+    rows = []
+    for field in dataclasses.fields(FixedTimeGains):
+        if field.name == "barrier_guard":
+            rows.append(Variable(field.name, "parameter", "1",
+                                 "barrier guard: 0 = stop with an error, 1 = continue with a saturated barrier",
+                                 field.default, "Integer"))
+            continue
+        base, joint = field.name.rsplit("_", 1)
+        unit, text = _GAINS[base]
+        rows.append(Variable(field.name, "parameter", unit,
+                             f"{text}, joint {joint} (default: paper Section 4.1)", field.default))
+    return tuple(rows)
+
+
+class FixedTimeController(AdapterSlave):
+    """Log-BLF fixed-time tracking law with two adaptive RBF networks and smooth sign terms."""
+
+    description = (
+        "Neural-network fixed-time controller of the paper (Section 3): logarithmic barrier Lyapunov "
+        "function, virtual control (eq. 14), torque (eq. 22, sign corrected), RBF networks for the "
+        "unknown dynamics and the deadzone adapted by eqs. 32-33."
+    )
+    feedthrough = True  # the torque at t follows the measurements at t
+    interface = (
+        *INPUTS,
+        *TORQUES,
+        *(Variable(name, "output", unit, text) for name, (unit, text, _, _) in _DIAGNOSTICS.items()),
+        Variable("barrier_status", "output", "1",
+                 "0: |f1| < k_b on both joints; 1: barrier violated at the last sample", 0, "Integer"),
+        *_gain_rows(),
+    )
+
+    def configure(self, parameters):
+        self.law = FixedTimeLaw(FixedTimeGains.from_dict(parameters))
+        self.slots = input_slots(self)
+        self.tau_slots = (self.index["tau1"], self.index["tau2"])
+        self.status_slot = self.index["barrier_status"]
+        self.diagnostic_slots = [
+            (self.index[name], _ATTRIBUTE.get(attribute, attribute), joint)
+            for name, (_, _, attribute, joint) in _DIAGNOSTICS.items()
+        ]
+        self.problem = ""
+        self.warned = False
+
+    def compute_outputs(self):
+        store = self.values
+        law = self.law
+        self.problem = ""
+        try:
+            tau = law.compute(*read_inputs(store, self.slots))
+        except BarrierViolation as violation:
+            # A real controller stops driving the arm: zero torque, fault raised.
+            tau = (0.0, 0.0)
+            self.problem = f"{violation} (barrier_guard = 0: stopping)"
+            self.log(self.problem, Fmi2Status.error)
+        store[self.tau_slots[0]] = float(tau[0])
+        store[self.tau_slots[1]] = float(tau[1])
+        store[self.status_slot] = law.barrier_status
+        if law.barrier_status and not self.problem and not self.warned:
+            self.warned = True
+            self.log(f"{law.barrier_message} (barrier_guard = 1: continuing with a saturated barrier)",
+                     Fmi2Status.warning)
+        norms = {"weight_norm": law.weight_norm, "weight_tau_norm": law.weight_tau_norm}
+        for slot, attribute, joint in self.diagnostic_slots:
+            source = norms.get(attribute)
+            store[slot] = float((source if source is not None else getattr(law, attribute))[joint])
+
+    def advance(self, time, step_size):
+        if self.problem:
+            return self.problem
+        self.law.advance(step_size)
+        return None
+
+    def package_state(self):
+        return (self.law.get_state(), self.warned)
+
+    def restore_package_state(self, state):
+        law_state, self.warned = state
+        self.law.set_state(law_state)

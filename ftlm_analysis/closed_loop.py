@@ -1,0 +1,47 @@
+"""The closed loop stepped in one process, without FMI: the floor of our design.
+
+Same sampling as the SSP master (``ssp.master``): communication points
+t_k = t0 + k h, the last one clipped to the stop time; at each t_k the
+reference and the plant's state are read, the controller computes the torque
+(direct feedthrough), and then controller, plant and reference advance over
+[t_k, t_k+1] with the torque held. Given the same parameters it produces the
+same floats as the FMUs stepped by the master, which a test checks.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+# Recorded signals, in the order of the returned arrays' rows.
+SIGNALS = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2",
+           "tau1_applied", "tau2_applied", "theta1_ref", "theta2_ref", "tau1", "tau2")
+
+
+def simulate(controller, plant, reference, stop_time: float, step_size: float,
+             start_time: float = 0.0) -> dict[str, np.ndarray]:
+    """Run the loop; returns ``{"time": (n,), name: (n,) for name in SIGNALS}``."""
+    n_steps = max(1, math.ceil((stop_time - start_time) / step_size - 1e-9))
+    rows = np.empty((n_steps + 1, 1 + len(SIGNALS)))
+    t = start_time
+    for k in range(n_steps + 1):
+        position, velocity, acceleration = reference.evaluate_scalars(t)
+        theta1, alpha1, theta2, alpha2, dtheta1, dalpha1, dtheta2, dalpha2 = plant.state
+        tau = controller.compute(
+            np.array((theta1, theta2)), np.array((dtheta1, dtheta2)),
+            np.array(position), np.array(velocity), np.array(acceleration),
+        )
+        tau1, tau2 = float(tau[0]), float(tau[1])
+        applied1, applied2 = plant.applied_torques
+        rows[k] = (t, theta1, theta2, dtheta1, dtheta2, alpha1, alpha2, dalpha1, dalpha2,
+                   applied1, applied2, position[0], position[1], tau1, tau2)
+        if k == n_steps:
+            break
+        t_next = start_time + (k + 1) * step_size if k + 1 < n_steps else stop_time
+        dt = t_next - t
+        controller.advance(dt)
+        plant.step(tau1, tau2, dt)
+        t = t_next
+    result = {"time": rows[:, 0]}
+    result.update({name: rows[:, i + 1] for i, name in enumerate(SIGNALS)})
+    return result

@@ -1,0 +1,56 @@
+"""Figures in the layout of the paper's Figs. 3-6: both controllers on the same axes."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .metrics import DEG
+
+# file name, title, y label, what to plot per run: run -> (2, n) array in plotted units
+FIGURES = (
+    ("fig3_tracking.png", "Trajectory tracking", "angle [deg]", "tracking"),
+    ("fig4_vibration.png", "Elastic vibration", "deflection alpha [deg]", "alpha"),
+    ("fig5_tracking_error.png", "Tracking error", "theta - theta_ref [deg]", "error"),
+    ("fig6_control_input.png", "Control input", "commanded torque tau [N m]", "tau"),
+)
+STYLE = {"fixed_time": dict(color="tab:red", label="fixed-time"), "psf": dict(color="tab:blue", label="PSF")}
+
+
+def _series(run: dict, what: str) -> np.ndarray:
+    if what == "tracking":
+        return run["theta"] * DEG
+    if what == "alpha":
+        return run["alpha"] * DEG
+    if what == "error":
+        return (run["theta"] - run["theta_ref"]) * DEG
+    return run["tau"]
+
+
+def write_figures(runs: dict[str, dict], out_dir: Path, title_suffix: str = "") -> list[Path]:
+    """One PNG per figure, a panel per joint/link; returns the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    paths = []
+    for filename, title, ylabel, what in FIGURES:
+        fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+        for joint, ax in enumerate(axes):
+            if what == "tracking":
+                first = next(iter(runs.values()))
+                ax.plot(first["time"], first["theta_ref"][joint] * DEG, "k--", lw=1.0, label="reference")
+            for name, run in runs.items():
+                ax.plot(run["time"], _series(run, what)[joint], lw=0.9, **STYLE[name])
+            ax.set_ylabel(f"{'link' if what == 'alpha' else 'joint'} {joint + 1}\n{ylabel}")
+            ax.grid(True, alpha=0.3)
+        axes[0].legend(loc="upper right", fontsize=8)
+        axes[-1].set_xlabel("time [s]")
+        fig.suptitle(title + title_suffix)
+        fig.tight_layout()
+        path = Path(out_dir) / filename
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
