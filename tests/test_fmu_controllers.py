@@ -1,0 +1,220 @@
+"""The controller and reference FMUs: validation, interface, same floats as the packages, state."""
+import math
+
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from fmpy.fmi1 import FMICallException
+from fmpy.validation import validate_fmu
+
+from fmu_tools import OpenedFMU
+from ftlm_controller import FixedTimeController, PSFController
+from ftlm_controller.gains import FixedTimeGains, PSFGains
+from ftlm_controller.reference import ReferenceGenerator, ReferenceParams
+
+DT = 1e-3
+MEASUREMENTS = ["theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2"]
+REFERENCES = ["theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref"]
+FT_DIAGNOSTICS = [f"{name}_{j}" for name in ("f1", "f2", "lambda1", "dlambda1", "barrier", "nn_dynamics",
+                                             "nn_deadzone", "weight_norm", "weight_tau_norm") for j in (1, 2)]
+
+
+def _inputs(n, seed=11):
+    """Plausible measurement/reference sequences inside the barrier region."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) * DT
+    theta_ref = np.vstack([0.2 * np.sin(2 * t), 0.1 * np.sin(3 * t)])
+    theta = theta_ref + 0.05 * rng.standard_normal((2, n))
+    rows = np.vstack([
+        theta, 0.5 * rng.standard_normal((2, n)), 0.01 * rng.standard_normal((4, n)),
+        theta_ref, np.vstack([0.4 * np.cos(2 * t), 0.3 * np.cos(3 * t)]),
+        np.vstack([-0.8 * np.sin(2 * t), -0.9 * np.sin(3 * t)]),
+    ])
+    return rows.T  # (n, 14) in MEASUREMENTS + REFERENCES order
+
+
+def _run_fmu(fmu, inputs, outputs):
+    refs_in = [fmu.vr[n] for n in MEASUREMENTS + REFERENCES]
+    refs_out = [fmu.vr[n] for n in outputs]
+    rows = []
+    for k, row in enumerate(inputs):
+        fmu.slave.setReal(refs_in, list(row))
+        rows.append(fmu.slave.getReal(refs_out))
+        fmu.slave.doStep(k * DT, DT)
+    return np.array(rows)
+
+
+def _run_law(law, inputs):
+    rows = []
+    for row in inputs:
+        theta, dtheta = row[0:2], row[2:4]
+        tau = law.compute(theta, dtheta, row[8:10], row[10:12], row[12:14])
+        rows.append(list(tau))
+        law.advance(DT)
+    return np.array(rows)
+
+
+@pytest.mark.parametrize("model", ["FixedTimeController", "PSFController", "Reference"])
+def test_validates_with_no_problems(built_fmu, model):
+    assert validate_fmu(str(built_fmu(model))) == []
+
+
+@pytest.mark.parametrize("model", ["FixedTimeController", "PSFController"])
+def test_controllers_share_the_slot_interface(built_fmu, model):
+    md = read_model_description(built_fmu(model))
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    assert inputs == MEASUREMENTS + REFERENCES
+    outputs = {o.variable.name: o for o in md.outputs}
+    assert {"tau1", "tau2"} <= set(outputs)
+    # Direct feedthrough: the torque depends on the inputs at the same instant.
+    assert {v.name for v in outputs["tau1"].dependencies} == set(MEASUREMENTS + REFERENCES)
+    assert all(v.unit for v in md.modelVariables if v.type == "Real")
+
+
+def test_reference_outputs_exactly_the_reference_names(built_fmu):
+    md = read_model_description(built_fmu("Reference"))
+    assert [o.variable.name for o in md.outputs] == REFERENCES
+    assert not [v for v in md.modelVariables if v.causality == "input"]
+
+
+def test_fixed_time_defaults_are_the_section_4_1_gains(built_fmu):
+    md = read_model_description(built_fmu("FixedTimeController"))
+    starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    for name, value in FixedTimeGains().as_dict().items():
+        assert float(starts[name]) == value, name
+    assert float(starts["K11_1"]) == 40.0 and float(starts["k_b_2"]) == 0.4
+
+
+@pytest.mark.parametrize("model, law, outputs", [
+    ("FixedTimeController", lambda: FixedTimeController(FixedTimeGains()), ["tau1", "tau2"]),
+    ("PSFController", lambda: PSFController(PSFGains()), ["tau1", "tau2"]),
+])
+def test_same_floats_as_the_package(built_fmu, model, law, outputs):
+    inputs = _inputs(400)
+    fmu = OpenedFMU(built_fmu(model))
+    try:
+        fmu.initialize()
+        through_fmi = _run_fmu(fmu, inputs, outputs)
+    finally:
+        fmu.close()
+    assert np.array_equal(through_fmi, _run_law(law(), inputs))
+
+
+def test_section_5_2_gains_reach_the_law(built_fmu):
+    """The experiment set set through parameters gives the package's experiment law."""
+    gains = FixedTimeGains.paper_experiment()
+    inputs = _inputs(200, seed=2)
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize({k: v for k, v in gains.as_dict().items()})
+        through_fmi = _run_fmu(fmu, inputs, ["tau1", "tau2"])
+    finally:
+        fmu.close()
+    assert np.array_equal(through_fmi, _run_law(FixedTimeController(gains), inputs))
+
+
+def test_reference_same_floats_as_the_generator(built_fmu):
+    fmu = OpenedFMU(built_fmu("Reference"))
+    generator = ReferenceGenerator(ReferenceParams(phase_2=0.3))
+    try:
+        fmu.initialize({"phase_2": 0.3})
+        refs = [fmu.vr[n] for n in REFERENCES]
+        for k in range(1500):
+            t = k * DT
+            (p1, p2), (v1, v2), (a1, a2) = generator.evaluate_scalars(t)
+            assert fmu.slave.getReal(refs) == [p1, p2, v1, v2, a1, a2], t
+            # As the master steps: t_k = k h and a step of t_k+1 - t_k, so
+            # the FMU's t_k + step lands exactly on t_k+1.
+            fmu.slave.doStep(t, (k + 1) * DT - t)
+    finally:
+        fmu.close()
+
+
+def test_fixed_time_state_round_trip_includes_the_weights(built_fmu):
+    inputs = _inputs(600, seed=4)
+    outputs = ["tau1", "tau2", "weight_norm_1", "weight_tau_norm_2"]
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize()
+        _run_fmu(fmu, inputs[:200], outputs)
+        state = fmu.slave.getFMUstate()
+        first = _run_fmu(fmu, inputs[200:], outputs)
+        fmu.slave.setFMUstate(state)
+        second = _run_fmu(fmu, inputs[200:], outputs)
+        fmu.slave.freeFMUstate(state)
+    finally:
+        fmu.close()
+    assert first[-1, 2] > 0.0  # the weights did adapt, so the state mattered
+    assert np.array_equal(first, second)
+
+
+def test_diagnostics_are_finite_and_consistent(built_fmu):
+    inputs = _inputs(50)
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize()
+        values = _run_fmu(fmu, inputs, FT_DIAGNOSTICS + ["tau1"])
+    finally:
+        fmu.close()
+    assert np.isfinite(values).all()
+    f1_1 = values[:, FT_DIAGNOSTICS.index("f1_1")]
+    assert np.allclose(f1_1, inputs[:, 0] - inputs[:, 8], rtol=0, atol=0)
+
+
+def _violating(fmu, guard):
+    fmu.initialize({"barrier_guard": guard, "k_b_1": 0.1})
+    refs_in = [fmu.vr[n] for n in MEASUREMENTS + REFERENCES]
+    row = [0.3] + [0.0] * 13  # |f1_1| = 0.3 rad > k_b_1 = 0.1 rad
+    fmu.slave.setReal(refs_in, row)
+    return fmu.slave.getReal([fmu.vr["tau1"], fmu.vr["tau2"]]), fmu.slave.getInteger([fmu.vr["barrier_status"]])[0]
+
+
+def test_barrier_guard_stop_mode_refuses_the_step(built_fmu):
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        tau, status = _violating(fmu, guard=0)
+        assert status == 1 and tau == [0.0, 0.0]
+        with pytest.raises(FMICallException):
+            fmu.slave.doStep(0.0, DT)
+        errors = [text for level, text in fmu.messages if level == 3]
+        assert any("joint 1" in text and "k_b_1" in text for text in errors)
+    finally:
+        fmu.close()
+
+
+def test_barrier_guard_saturate_mode_continues_with_a_warning(built_fmu):
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        tau, status = _violating(fmu, guard=1)
+        assert status == 1 and all(map(math.isfinite, tau)) and tau[0] != 0.0
+        fmu.slave.doStep(0.0, DT)
+        warnings = [text for level, text in fmu.messages if level == 1]
+        assert len(warnings) == 1 and "saturated barrier" in warnings[0]
+    finally:
+        fmu.close()
+
+
+@pytest.mark.parametrize("model", ["FixedTimeController", "PSFController"])
+def test_non_finite_input_refused_naming_it(built_fmu, model):
+    fmu = OpenedFMU(built_fmu(model))
+    try:
+        fmu.initialize()
+        fmu.set("dtheta2_ref", math.nan)
+        tau = fmu.get("tau1", "tau2")
+        assert all(map(math.isfinite, tau))  # no NaN handed on
+        with pytest.raises(FMICallException):
+            fmu.slave.doStep(0.0, DT)
+        assert "dtheta2_ref" in fmu.log_text()
+    finally:
+        fmu.close()
+
+
+def test_invalid_gain_fails_initialization_naming_it(built_fmu):
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize({"K11_2": -3.0})
+        assert any(level == 3 and "K11_2" in text for level, text in fmu.messages)
+        with pytest.raises(FMICallException):
+            fmu.slave.doStep(0.0, DT)
+    finally:
+        fmu.close()

@@ -1,0 +1,105 @@
+"""The shipped system: built SSPs, the master against the in-process loop, the CLI main paths."""
+import json
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+from ftlm_analysis import closed_loop
+from ftlm_controller import FixedTimeController, PSFController
+from ftlm_controller.gains import FixedTimeGains, PSFGains
+from ftlm_controller.reference import ReferenceGenerator
+from ftlm_plant import Plant
+from ssp.cli import main
+from ssp.master import simulate
+from ssp.parameter_sets import PARAMETER_SETS
+from ssp.schema import validate_ssd, validate_ssv
+
+SYSTEMS = ["FTLM", "FTLM_PSF"]
+
+
+@pytest.mark.parametrize("system", SYSTEMS)
+def test_every_file_in_the_ssp_validates(built_products, system):
+    with zipfile.ZipFile(built_products[system]) as archive:
+        names = archive.namelist()
+        assert "SystemStructure.ssd" in names
+        validate_ssd(archive.read("SystemStructure.ssd"), "SystemStructure.ssd")
+        ssvs = [n for n in names if n.endswith(".ssv")]
+        assert {"resources/paper-simulation.ssv", "resources/paper-experiment.ssv"} <= set(ssvs)
+        for name in ssvs:
+            validate_ssv(archive.read(name), name)
+        assert {"resources/Reference.fmu", "resources/FTLMPlant.fmu"} <= set(names)
+
+
+@pytest.mark.parametrize("system, law", [
+    ("FTLM", lambda: FixedTimeController(FixedTimeGains())),
+    ("FTLM_PSF", lambda: PSFController(PSFGains())),
+])
+def test_master_reproduces_the_in_process_loop_bit_for_bit(built_products, system, law):
+    stop, step = 1.0, 1e-3
+    result = simulate(built_products[system], stop_time=stop, step_size=step, progress=False)
+    columns = {name: i for i, name in enumerate(result.columns)}
+    expected = closed_loop.simulate(law(), Plant(), ReferenceGenerator(), stop, step)
+    assert np.array_equal(result.data[:, columns["time"]], expected["time"])
+    pairs = {"plant.theta1": "theta1", "plant.theta2": "theta2", "plant.dtheta2": "dtheta2",
+             "plant.alpha1": "alpha1", "plant.dalpha2": "dalpha2", "plant.tau1_applied": "tau1_applied",
+             "reference.theta2_ref": "theta2_ref", "controller.tau1": "tau1", "controller.tau2": "tau2"}
+    for column, signal in pairs.items():
+        assert np.array_equal(result.data[:, columns[column]], expected[signal]), column
+    assert np.abs(expected["tau1"]).max() > 1.0  # the loop did something
+
+
+def test_ftlm_run_writes_a_csv(built_products, tmp_path, capsys):
+    output = tmp_path / "run.csv"
+    assert main(["run", str(built_products["FTLM"]), "--stop-time", "0.2", "--output", str(output), "--quiet"]) == 0
+    data = read_csv(str(output))
+    assert len(data) == 201 and data["time"][-1] == pytest.approx(0.2)
+    assert "plant.alpha2" in data.dtype.names and "controller.tau1" in data.dtype.names
+    assert not (tmp_path / "run.partial.csv").exists()
+
+
+def test_experiment_parameter_set_is_applied(built_products):
+    result = simulate(built_products["FTLM"], stop_time=0.01, parameter_set="paper-experiment", progress=False)
+    assert result.parameters["controller.K11_1"] == PARAMETER_SETS["paper-experiment"]["controller.K11_1"] == 20.0
+    assert result.parameters["controller.k_b_1"] == 0.5
+
+
+def test_set_overrides_a_parameter(built_products):
+    base = simulate(built_products["FTLM_PSF"], stop_time=0.3, progress=False)
+    stiffer = simulate(built_products["FTLM_PSF"], stop_time=0.3, progress=False,
+                       overrides={"controller.K1_1": "80"})
+    assert stiffer.parameters["controller.K1_1"] == 80.0
+    assert not np.array_equal(base.data, stiffer.data)
+
+
+def test_runs_are_deterministic(built_products):
+    first = simulate(built_products["FTLM"], stop_time=0.3, progress=False)
+    second = simulate(built_products["FTLM"], stop_time=0.3, progress=False)
+    assert np.array_equal(first.data, second.data)
+
+
+def test_info_lists_components_and_parameter_sets(built_products, capsys):
+    assert main(["info", str(built_products["FTLM"])]) == 0
+    text = capsys.readouterr().out
+    for word in ("reference", "controller", "plant", "paper-simulation", "paper-experiment", "N.m"):
+        assert word in text
+
+
+def test_compare_writes_metrics_and_figures(built_products, tmp_path):
+    build_dir = built_products["FTLM"].parent
+    out = tmp_path / "compare"
+    assert main(["compare", "--build-dir", str(build_dir), "--output-dir", str(out),
+                 "--stop-time", "1.0", "--quiet"]) == 0
+    document = json.loads((out / "metrics.json").read_text())
+    assert document["scenario"] == "paper-simulation"
+    required = ["tracking_error_max_deg", "tracking_error_peak_to_peak_deg", "tracking_error_steady_state_deg",
+                "vibration_max_deg", "vibration_peak_to_peak_deg", "vibration_steady_state_deg",
+                "torque_peak_Nm", "barrier_margin_min_rad"]
+    for controller in ("fixed_time", "psf"):
+        for key in required:
+            values = document["controllers"][controller][key]
+            assert len(values) == 2 and all(isinstance(v, float) for v in values), (controller, key)
+    for name in ("fig3_tracking.png", "fig4_vibration.png", "fig5_tracking_error.png", "fig6_control_input.png",
+                 "fixed_time.csv", "psf.csv", "metrics.md"):
+        assert (out / name).stat().st_size > 0, name
