@@ -33,24 +33,24 @@ def _inputs(n, seed=11):
     return rows.T  # (n, 14) in MEASUREMENTS + REFERENCES order
 
 
-def _run_fmu(fmu, inputs, outputs):
+def _run_fmu(fmu, inputs, outputs, step=DT):
     refs_in = [fmu.vr[n] for n in MEASUREMENTS + REFERENCES]
     refs_out = [fmu.vr[n] for n in outputs]
     rows = []
     for k, row in enumerate(inputs):
         fmu.slave.setReal(refs_in, list(row))
         rows.append(fmu.slave.getReal(refs_out))
-        fmu.slave.doStep(k * DT, DT)
+        fmu.slave.doStep(k * step, step)
     return np.array(rows)
 
 
-def _run_law(law, inputs):
+def _run_law(law, inputs, step=DT):
     rows = []
     for row in inputs:
         theta, dtheta = row[0:2], row[2:4]
         tau = law.compute(theta, dtheta, row[8:10], row[10:12], row[12:14])
         rows.append(list(tau))
-        law.advance(DT)
+        law.advance(step)
     return np.array(rows)
 
 
@@ -98,6 +98,38 @@ def test_same_floats_as_the_package(built_fmu, model, law, outputs):
     finally:
         fmu.close()
     assert np.array_equal(through_fmi, _run_law(law(), inputs))
+
+
+def test_sample_time_is_the_communication_step(built_fmu):
+    """The adaptation integrates over the step the master takes: at 4 ms the
+    FMU equals the law advanced by 4 ms, and differs from the 1 ms law."""
+    inputs = _inputs(300, seed=8)
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize()
+        through_fmi = _run_fmu(fmu, inputs, ["tau1", "tau2"], step=4e-3)
+    finally:
+        fmu.close()
+    assert np.array_equal(through_fmi, _run_law(FixedTimeController(), inputs, step=4e-3))
+    assert not np.array_equal(through_fmi, _run_law(FixedTimeController(), inputs, step=1e-3))
+
+
+def test_outputs_follow_the_inputs_of_the_communication_point(built_fmu):
+    """Direct feedthrough: new inputs change the torque before any step; without
+    new inputs, reading again gives the same value."""
+    inputs = _inputs(2)
+    refs_in = [n for n in MEASUREMENTS + REFERENCES]
+    fmu = OpenedFMU(built_fmu("FixedTimeController"))
+    try:
+        fmu.initialize()
+        first = _run_fmu(fmu, inputs[:1], ["tau1", "tau2"])[-1]
+        for name, value in zip(refs_in, inputs[1]):
+            fmu.set(name, value)
+        now = fmu.get("tau1", "tau2")
+        assert now != list(first)
+        assert fmu.get("tau1", "tau2") == now
+    finally:
+        fmu.close()
 
 
 def test_section_5_2_gains_reach_the_law(built_fmu):
