@@ -30,6 +30,7 @@ import only pythonfmu and the standard library.
 from __future__ import annotations
 
 import math
+from operator import itemgetter
 from typing import NamedTuple, Sequence
 from xml.etree.ElementTree import Element, SubElement
 
@@ -77,6 +78,19 @@ _CAUSALITY = {
 _TYPE = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
 
 
+_isfinite = math.isfinite
+
+
+def _value_getter(refs):
+    """refs -> function(values) returning the tuple of values[r] for r in refs (C speed)."""
+    if not refs:
+        return lambda values: ()
+    if len(refs) == 1:
+        getter = itemgetter(refs[0])
+        return lambda values: (getter(values),)
+    return itemgetter(*refs)
+
+
 class AdapterSlave(Fmi2Slave):
     """Base class of our slaves: the interface table plus FMI bookkeeping.
 
@@ -105,6 +119,7 @@ class AdapterSlave(Fmi2Slave):
         for row in self.interface:
             self._register(row)
         self.input_refs = [self.index[r.name] for r in self.interface if r.causality == "input"]
+        self._input_getter = _value_getter(self.input_refs)
         self.output_refs = [self.index[r.name] for r in self.interface if r.causality == "output"]
         self.parameter_refs = [self.index[r.name] for r in self.interface if r.causality == "parameter"]
         self.initialized = False
@@ -206,6 +221,10 @@ class AdapterSlave(Fmi2Slave):
         return True
 
     def _non_finite_inputs(self) -> str:
+        # Fast path (every step): the sum of finite inputs is finite unless it overflows;
+        # a NaN or an infinity makes it non-finite. Only then are the inputs named.
+        if _isfinite(sum(self._input_getter(self.values))):
+            return ""
         names = [
             f"{self.vars[r].name} = {self.values[r]!r}"
             for r in self.input_refs
@@ -219,8 +238,7 @@ class AdapterSlave(Fmi2Slave):
         # doStep, and leaves the outputs as they were.
         if self.outputs_stale and self.initialized and not self._non_finite_inputs():
             self._refresh_outputs()
-        values = self.values
-        return [values[vr] for vr in vrs]
+        return list(map(self.values.__getitem__, vrs))
 
     def set_real(self, vrs, values):
         store = self.values

@@ -63,14 +63,16 @@ class GaussianRBFBank:
     def evaluate_lists(self, inputs, out: np.ndarray) -> np.ndarray:
         """Fast path: ``inputs`` = sequence of ``rows`` lists of 8 Python floats;
         ``out`` a C-contiguous (rows, 256) float64 array (may be a view)."""
+        # unrolled for the 8 inputs; same operations in the same order as the loop form
+        # (|S|^2 accumulated left to right from 0.0), so the result is bit-identical
         coef = []
+        extend = coef.extend
         for S, iw in zip(inputs, self._inv_w2):
-            ss = 0.0
-            for x in S:
-                ss += x * x
+            a0, a1, a2, a3, a4, a5, a6, a7 = S
+            ss = 0.0 + a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3 + a4 * a4 + a5 * a5 + a6 * a6 + a7 * a7
             two = 2.0 * iw
-            coef.extend([two * x for x in S])
-            coef.append(-(ss + N_INPUTS) * iw)
+            extend((two * a0, two * a1, two * a2, two * a3, two * a4, two * a5, two * a6, two * a7,
+                    -(ss + N_INPUTS) * iw))
         self._coef_flat[:] = coef
         np.dot(self._coef, self._centres_aug, out=out)
         np.exp(out, out=out)

@@ -303,8 +303,13 @@ class Simulation:
             c.ofs = np.array([cn.offset for cn in conns], dtype=float)
             c.identity = bool(np.all(c.fac == 1.0) and np.all(c.ofs == 0.0))
             nu += len(conns)
-        self._Y = np.zeros(max(ny, 1))
-        self._U = np.zeros(max(nu, 1))
+        # One state vector X = [time, Y (all outputs), U (all inputs)]: FMUs read from and
+        # write into views of it, and recording a row is one copy of X (the columns the
+        # user chose are selected per block of rows, when the block is written).
+        self._X = np.zeros(1 + ny + nu)
+        self._Y = self._X[1:1 + ny]
+        self._U = self._X[1 + ny:]
+        self._nx = 1 + ny + nu
         dbl_p = ctypes.POINTER(ctypes.c_double)
         for c in self._comps:
             var = c.spec.variables
@@ -348,15 +353,10 @@ class Simulation:
                                     f"('component.connector'); e.g. {next(iter(available), 'none')}")
                 chosen.append(s)
         self.columns = ["time"] + chosen
-        self._constants = np.array(list(constants.values()) or [0.0])
-        self._rec_y = np.array([available[s][1] for s in chosen if available[s][0] == "Y"], dtype=np.intp)
-        self._rec_u = np.array([available[s][1] for s in chosen if available[s][0] == "U"], dtype=np.intp)
-        self._rec_c = np.array([available[s][1] for s in chosen if available[s][0] == "C"], dtype=np.intp)
-        kinds = [available[s][0] for s in chosen]
-        # column permutation so a row is [time, Y-part, U-part, C-part] reordered to `chosen`
-        order = ([i for i, k in enumerate(kinds) if k == "Y"] + [i for i, k in enumerate(kinds) if k == "U"]
-                 + [i for i, k in enumerate(kinds) if k == "C"])
-        self._perm = np.argsort(np.array(order, dtype=np.intp)) if order else np.array([], dtype=np.intp)
+        self._constants = np.array(list(constants.values()), dtype=float)
+        # column j of the output = column col_index[j] of a recorded row [X, constants]
+        base = {"Y": 1, "U": 1 + ny, "C": self._nx}
+        self._col_index = np.array([0] + [base[available[s][0]] + available[s][1] for s in chosen], dtype=np.intp)
 
     # -- parameters ------------------------------------------------------------------------
     def _collect_parameters(self, parameter_set, overrides) -> dict[tuple[str, str], object]:
@@ -432,7 +432,9 @@ class Simulation:
             if reason:
                 raise FtlmError(f"component {c.name}: initialization failed: {reason}")
 
-        writer = _CsvWriter(output, self.columns, flush_rows) if output is not None else _MemoryWriter(self.columns)
+        layout = _RowLayout(self._nx, self._constants, self._col_index, max(1, int(flush_rows)))
+        writer = (_CsvWriter(output, self.columns, layout) if output is not None
+                  else _MemoryWriter(self.columns, layout))
         show = progress and sys.stderr.isatty()
         ok = False
         try:
@@ -464,55 +466,58 @@ class Simulation:
             raise FtlmError(f"component {c.name}: {fn} failed at t = {t:.9g} s: {e}") from None
 
     def _loop(self, t0, t_end, h, n_steps, writer, show):
+        # Hot loop: everything per component is unpacked once into tuples; per step there
+        # are only the FMI calls, one gather of the inputs per component (Y.take) and one
+        # copy of X into the writer's block. No allocation, no dict or attribute look-up.
         comps = [self._by_name[n] for n in self._order]
-        Y, U = self._Y, self._U
-        rec_y, rec_u, rec_c, perm, consts = self._rec_y, self._rec_u, self._rec_c, self._perm, self._constants
-        ncol = len(self.columns)
-        row = np.empty(ncol)
-        consts_part = consts[rec_c]
-        take = np.take
+        X, Y = self._X, self._Y
+        ytake = Y.take
+        multiply = np.multiply
+        stage1 = [(c, c.n1, c.set_real, c.component, c.vr_in1, c.u1_ptr, c.src1, c.u1, c.identity, c.fac1, c.ofs1,
+                   c.ny, c.get_real, c.vr_out, c.y_ptr) for c in comps]
+        stage2 = [(c, c.n2, c.set_real, c.component, c.vr_in2, c.u2_ptr, c.src2, c.u2, c.identity, c.fac2, c.ofs2)
+                  for c in comps if c.n2]
+        steppers = [(c, c.do_step, c.component) for c in comps]
+        add = writer.add
         last_report = _time.monotonic()
         k = 0
         t = t0
         while True:
             # 1. evaluate in Gauss-Seidel order
-            for c in comps:
-                if c.n1:
-                    if c.identity:
-                        take(Y, c.src1, out=c.u1)
+            for c, n1, set_real, comp, vr1, p1, src1, u1, ident, fac1, ofs1, ny, get_real, vro, yp in stage1:
+                if n1:
+                    if ident:
+                        ytake(src1, out=u1)
                     else:
-                        np.multiply(take(Y, c.src1), c.fac1, out=c.u1)
-                        c.u1 += c.ofs1
-                    s = c.set_real(c.component, c.vr_in1, c.n1, c.u1_ptr)
+                        multiply(ytake(src1), fac1, out=u1)
+                        u1 += ofs1
+                    s = set_real(comp, vr1, n1, p1)
                     if s > 1:
                         raise _status_error(c, "fmi2SetReal", s, t)
-                if c.ny:
-                    s = c.get_real(c.component, c.vr_out, c.ny, c.y_ptr)
+                if ny:
+                    s = get_real(comp, vro, ny, yp)
                     if s > 1:
                         raise _status_error(c, "fmi2GetReal", s, t)
             # 2. inputs whose sources were evaluated after the component
-            for c in comps:
-                if c.n2:
-                    if c.identity:
-                        take(Y, c.src2, out=c.u2)
-                    else:
-                        np.multiply(take(Y, c.src2), c.fac2, out=c.u2)
-                        c.u2 += c.ofs2
-                    s = c.set_real(c.component, c.vr_in2, c.n2, c.u2_ptr)
-                    if s > 1:
-                        raise _status_error(c, "fmi2SetReal", s, t)
+            for c, n2, set_real, comp, vr2, p2, src2, u2, ident, fac2, ofs2 in stage2:
+                if ident:
+                    ytake(src2, out=u2)
+                else:
+                    multiply(ytake(src2), fac2, out=u2)
+                    u2 += ofs2
+                s = set_real(comp, vr2, n2, p2)
+                if s > 1:
+                    raise _status_error(c, "fmi2SetReal", s, t)
             # 3. record
-            row[0] = t
-            if ncol > 1:
-                row[1:] = np.concatenate((take(Y, rec_y), take(U, rec_u), consts_part))[perm]
-            writer.add(row)
+            X[0] = t
+            add(X)
             if k == n_steps:
                 break
             # 4. step all
             t_next = t0 + (k + 1) * h if k + 1 < n_steps else t_end
             dt = t_next - t
-            for c in comps:
-                s = c.do_step(c.component, t, dt, 1)
+            for c, do_step, comp in steppers:
+                s = do_step(comp, t, dt, 1)
                 if s > 1:
                     raise _status_error(c, "fmi2DoStep", s, t)
             k += 1
@@ -566,23 +571,60 @@ def _convert_override(var, value, name):
         raise FtlmError(f"--set {name}={value}: not a valid {var.type} value") from None
 
 
+class _RowLayout:
+    """How a recorded row maps to output columns.
+
+    A recorded row is the master's state vector X (time, outputs, inputs) followed by
+    the constant columns; output column j is recorded column ``col_index[j]``.
+    Rows are copied into a block of ``flush_rows`` rows; constants are filled in once.
+    """
+
+    def __init__(self, nx, constants, col_index, flush_rows):
+        self.nx = nx
+        self.constants = constants
+        self.col_index = col_index
+        self.flush_rows = flush_rows
+
+    def new_block(self):
+        block = np.empty((self.flush_rows, self.nx + len(self.constants)))
+        block[:, self.nx:] = self.constants
+        return block, block[:, :self.nx]
+
+    def select(self, block, n):
+        return block[:n].take(self.col_index, axis=1)
+
+
 class _MemoryWriter:
     path = None
 
-    def __init__(self, columns):
+    def __init__(self, columns, layout):
         self.columns = columns
-        self._rows = []
+        self._layout = layout
+        self._blocks = []
+        self._block, self._bx = layout.new_block()
+        self._n = 0
         self.rows = 0
 
     def add(self, row):
-        self._rows.append(row.copy())
+        self._bx[self._n] = row
+        self._n += 1
         self.rows += 1
+        if self._n == len(self._block):
+            self._blocks.append(self._layout.select(self._block, self._n))
+            self._n = 0
 
     def close(self, ok):
         pass
 
     def data(self):
-        return np.array(self._rows) if self._rows else np.empty((0, len(self.columns)))
+        parts = self._blocks + ([self._layout.select(self._block, self._n)] if self._n else [])
+        return np.concatenate(parts) if parts else np.empty((0, len(self.columns)))
+
+
+def _format_rows(rows: np.ndarray, fmt_row: str) -> str:
+    """The text np.savetxt(fmt="%.17g", delimiter=",") writes for ``rows`` (2-D), faster."""
+    n = len(rows)
+    return (fmt_row * n) % tuple(rows.ravel().tolist()) if n else ""
 
 
 class _CsvWriter:
@@ -592,22 +634,28 @@ class _CsvWriter:
     (every row written is complete).  On success the file is renamed to the
     output name (atomic); on failure the partial file is kept (if it has at
     least one row) and the previous output, if any, is left untouched.
+
+    Formatting 17-digit floats is the most expensive part of recording (about 1 us
+    per value); it is done once per block, with one %-format of the whole block.
     """
 
-    def __init__(self, path, columns, flush_rows):
+    def __init__(self, path, columns, layout):
         self.final = Path(path)
         self.final.parent.mkdir(parents=True, exist_ok=True)
         self.partial = self.final.with_name(f"{self.final.stem}.partial{self.final.suffix or '.csv'}")
+        self._layout = layout
+        self._ncol = len(columns)
+        self._fmt_row = ",".join(["%.17g"] * self._ncol) + "\n"
         self._f = open(self.partial, "w", newline="\n")
         self._f.write(",".join(f'"{c}"' for c in columns) + "\n")
         self._f.flush()
-        self._block = np.empty((max(1, flush_rows), len(columns)))
+        self._block, self._bx = layout.new_block()
         self._n = 0
         self.rows = 0
         self.path = None
 
     def add(self, row):
-        self._block[self._n] = row
+        self._bx[self._n] = row
         self._n += 1
         self.rows += 1
         if self._n == len(self._block):
@@ -615,7 +663,7 @@ class _CsvWriter:
 
     def _flush(self):
         if self._n:
-            np.savetxt(self._f, self._block[:self._n], fmt="%.17g", delimiter=",")
+            self._f.write(_format_rows(self._layout.select(self._block, self._n), self._fmt_row))
             self._n = 0
         self._f.flush()
 
