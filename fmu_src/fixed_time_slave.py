@@ -8,15 +8,20 @@ laws over the step. Barrier guard (``barrier_guard``): when |f1_i| >= k_b_i,
 mode 0 commands zero torque, logs an error and refuses the step; mode 1 logs
 a warning once and continues with a saturated barrier. ``barrier_status``
 says which happened.
+
+Variant (``variant``, ftlm_controller.variants): 0 (default) is the law as
+written, fed the hub angles; 1 feeds the same law the composite output
+y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' (parameters
+``beta_i``, ``gamma_i``; the deflection inputs alpha, dalpha are then used).
 """
 import dataclasses
 
 from controller_io import INPUTS, TORQUES, input_slots, read_inputs
 from fmi_adapter import AdapterSlave, Variable
 
-from ftlm_controller import FixedTimeController as FixedTimeLaw
 from ftlm_controller.fixed_time import BarrierViolation
 from ftlm_controller.gains import FixedTimeGains
+from ftlm_controller.variants import AS_WRITTEN, make_fixed_time
 from pythonfmu.enums import Fmi2Status
 
 # gain name without joint suffix -> (unit, description); units as in ftlm_controller.gains
@@ -56,6 +61,21 @@ for _name, _unit, _text in (
 _ATTRIBUTE = {"barrier": "barrier_L1", "weight_norm": "weight_norm", "weight_tau_norm": "weight_tau_norm"}
 
 
+# composition parameters of ftlm_controller.variants (not gains of the law itself)
+_VARIANT_ROWS = (
+    Variable("variant", "parameter", "1",
+             "0 = the paper's law as written (hub angles); 1 = the same law on the composite output "
+             "theta + beta alpha (ftlm_controller.variants)", AS_WRITTEN, "Integer"),
+    *(Variable(f"beta_{j}", "parameter", "1",
+               f"variant 1: deflection weight in the tracked output theta + beta alpha, joint {j}", 0.0)
+      for j in (1, 2)),
+    *(Variable(f"gamma_{j}", "parameter", "1",
+               f"variant 1: extra deflection-rate weight in the fed rate, joint {j}", 0.0)
+      for j in (1, 2)),
+)
+_VARIANT_NAMES = tuple(row.name for row in _VARIANT_ROWS)
+
+
 def _gain_rows():
     rows = []
     for field in dataclasses.fields(FixedTimeGains):
@@ -87,11 +107,17 @@ class FixedTimeController(AdapterSlave):
         Variable("barrier_status", "output", "1",
                  "0: |f1| < k_b on both joints; 1: barrier violated at the last sample", 0, "Integer"),
         *_gain_rows(),
+        *_VARIANT_ROWS,
     )
 
     def configure(self, parameters):
-        self.law = FixedTimeLaw(FixedTimeGains.from_dict(parameters))
+        gains = {k: v for k, v in parameters.items() if k not in _VARIANT_NAMES}
+        self.law = make_fixed_time(FixedTimeGains.from_dict(gains), int(parameters["variant"]),
+                                   (parameters["beta_1"], parameters["beta_2"]),
+                                   (parameters["gamma_1"], parameters["gamma_2"]))
         self.slots = input_slots(self)
+        self.deflection_slots = ((self.index["alpha1"], self.index["alpha2"]),
+                                 (self.index["dalpha1"], self.index["dalpha2"]))
         self.tau_slots = (self.index["tau1"], self.index["tau2"])
         self.status_slot = self.index["barrier_status"]
         self.diagnostic_slots = [
@@ -106,7 +132,12 @@ class FixedTimeController(AdapterSlave):
         law = self.law
         self.problem = ""
         try:
-            tau = law.compute(*read_inputs(store, self.slots))
+            inputs = read_inputs(store, self.slots)
+            if getattr(law, "uses_deflection", False):
+                (a1, a2), (d1, d2) = self.deflection_slots
+                tau = law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
+            else:
+                tau = law.compute(*inputs)
         except BarrierViolation as violation:
             # A real controller stops driving the arm: zero torque, fault raised.
             tau = (0.0, 0.0)

@@ -21,8 +21,12 @@ def _parameter_rows():
     return tuple(rows)
 
 
-# (name, unit, description) of the outputs, in the order they are written.
-_OUTPUTS = (
+# Measured outputs (what the rig's sensors report, ftlm_plant/sensors.py: encoder
+# quantisation, strain-gauge noise, filtered velocities, all off by default, and
+# then equal to the truth bit for bit) keep the plain names, so the controller's
+# connections see what a controller on the rig sees; the *_true outputs are the
+# plant's state, for metrics and plots.
+_MEASURED = (
     ("theta1", "rad", "hub angle of motor 1"),
     ("theta2", "rad", "hub angle of motor 2, relative to the tip of link 1"),
     ("dtheta1", "rad/s", "hub angular velocity of motor 1"),
@@ -31,10 +35,16 @@ _OUTPUTS = (
     ("alpha2", "rad", "deflection of link 2 with respect to hub 2"),
     ("dalpha1", "rad/s", "deflection rate of link 1"),
     ("dalpha2", "rad/s", "deflection rate of link 2"),
+)
+# (name, unit, description) of the outputs, in the order they are written.
+_OUTPUTS = (
+    *((name, unit, f"measured {text} (sensor models of ftlm_plant.sensors; = {name}_true when they are off)")
+      for name, unit, text in _MEASURED),
     ("tau1_applied", "N.m", "joint 1 torque after saturation and deadzone (held over the last step)"),
     ("tau2_applied", "N.m", "joint 2 torque after saturation and deadzone (held over the last step)"),
     ("tip_x", "m", "x of the tip of link 2 in the base frame"),
     ("tip_y", "m", "y of the tip of link 2 in the base frame"),
+    *((f"{name}_true", unit, f"true {text} (plant state)") for name, unit, text in _MEASURED),
 )
 
 
@@ -60,10 +70,12 @@ class FTLMPlant(AdapterSlave):
 
     def compute_outputs(self):
         theta1, alpha1, theta2, alpha2, dtheta1, dalpha1, dtheta2, dalpha2 = self.plant.state
+        m = self.plant.measured_state
         applied1, applied2 = self.plant.applied_torques
         tip_x, tip_y = self.plant.tip_position()
-        values = (theta1, theta2, dtheta1, dtheta2, alpha1, alpha2, dalpha1, dalpha2,
-                  applied1, applied2, tip_x, tip_y)
+        values = (m[0], m[2], m[4], m[6], m[1], m[3], m[5], m[7],
+                  applied1, applied2, tip_x, tip_y,
+                  theta1, theta2, dtheta1, dtheta2, alpha1, alpha2, dalpha1, dalpha2)
         store = self.values
         for slot, value in zip(self.output_slots, values):
             store[slot] = value

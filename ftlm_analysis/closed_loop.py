@@ -6,6 +6,14 @@ reference and the plant's state are read, the controller computes the torque
 (direct feedthrough), and then controller, plant and reference advance over
 [t_k, t_k+1] with the torque held. Given the same parameters it produces the
 same floats as the FMUs stepped by the master, which a test checks.
+
+Measured vs true: the controller is fed ``plant.measured_state`` (the sensor
+models of ftlm_plant.sensors; equal to the state when they are off, the
+default) exactly like the FMU's measured outputs; the recorded theta/alpha
+signals are the true state (the FMU's ``*_true`` outputs) and the
+``*_measured`` signals what the controller saw. A controller with
+``uses_deflection`` (ftlm_controller.variants) also gets the measured
+deflections and deflection rates.
 """
 from __future__ import annotations
 
@@ -15,7 +23,9 @@ import numpy as np
 
 # Recorded signals, in the order of the returned arrays' rows.
 SIGNALS = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2",
-           "tau1_applied", "tau2_applied", "theta1_ref", "theta2_ref", "tau1", "tau2")
+           "tau1_applied", "tau2_applied", "theta1_ref", "theta2_ref", "tau1", "tau2",
+           "dtheta1_ref", "dtheta2_ref",
+           "theta1_measured", "theta2_measured", "alpha1_measured", "alpha2_measured")
 
 
 def simulate(controller, plant, reference, stop_time: float, step_size: float,
@@ -23,18 +33,23 @@ def simulate(controller, plant, reference, stop_time: float, step_size: float,
     """Run the loop; returns ``{"time": (n,), name: (n,) for name in SIGNALS}``."""
     n_steps = max(1, math.ceil((stop_time - start_time) / step_size - 1e-9))
     rows = np.empty((n_steps + 1, 1 + len(SIGNALS)))
+    deflection = getattr(controller, "uses_deflection", False)
     t = start_time
     for k in range(n_steps + 1):
         position, velocity, acceleration = reference.evaluate_scalars(t)
         theta1, alpha1, theta2, alpha2, dtheta1, dalpha1, dtheta2, dalpha2 = plant.state
-        tau = controller.compute(
-            np.array((theta1, theta2)), np.array((dtheta1, dtheta2)),
-            np.array(position), np.array(velocity), np.array(acceleration),
-        )
+        m = plant.measured_state
+        args = (np.array((m[0], m[2])), np.array((m[4], m[6])),
+                np.array(position), np.array(velocity), np.array(acceleration))
+        if deflection:
+            tau = controller.compute(*args, np.array((m[1], m[3])), np.array((m[5], m[7])))
+        else:
+            tau = controller.compute(*args)
         tau1, tau2 = float(tau[0]), float(tau[1])
         applied1, applied2 = plant.applied_torques
         rows[k] = (t, theta1, theta2, dtheta1, dtheta2, alpha1, alpha2, dalpha1, dalpha2,
-                   applied1, applied2, position[0], position[1], tau1, tau2)
+                   applied1, applied2, position[0], position[1], tau1, tau2,
+                   velocity[0], velocity[1], m[0], m[2], m[1], m[3])
         if k == n_steps:
             break
         t_next = start_time + (k + 1) * step_size if k + 1 < n_steps else stop_time

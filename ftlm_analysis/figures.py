@@ -14,7 +14,9 @@ FIGURES = (
     ("fig5_tracking_error.png", "Tracking error", "theta - theta_ref [deg]", "error"),
     ("fig6_control_input.png", "Control input", "commanded torque tau [N m]", "tau"),
 )
-STYLE = {"fixed_time": dict(color="tab:red", label="fixed-time"), "psf": dict(color="tab:blue", label="PSF")}
+STYLE = {"fixed_time": dict(color="tab:red", label="fixed-time (best variant)"),
+         "fixed_time_as_written": dict(color="tab:orange", label="fixed-time (as written)", alpha=0.7),
+         "psf": dict(color="tab:blue", label="PSF")}
 
 
 def _series(run: dict, what: str) -> np.ndarray:

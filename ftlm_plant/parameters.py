@@ -176,6 +176,47 @@ class PlantParameters:
     dalpha1_0: float = _p(0.0, "rad/s", "initial alpha1'", "our choice")
     dtheta2_0: float = _p(0.0, "rad/s", "initial theta2'", "our choice")
     dalpha2_0: float = _p(0.0, "rad/s", "initial alpha2'", "our choice")
+    # --- rig realism (ftlm_plant/sensors.py, docs/plant.md "Sensors and
+    # friction"); every switch defaults to off: measured outputs = truth ---
+    encoder_lines: float = _p(0.0, "1",
+                              "encoder lines per motor revolution (quadrature); "
+                              "0 = hub angles unquantised",
+                              "our choice: off (the rig: 1024, paper Section 5.1)")
+    gear_ratio1: float = _p(VENDOR_GEAR_RATIO1, "1",
+                            "gear ratio between motor-1 encoder and joint 1",
+                            "vendor row (harmonic drive, 100)")
+    gear_ratio2: float = _p(VENDOR_GEAR_RATIO2, "1",
+                            "gear ratio between motor-2 encoder and joint 2",
+                            "vendor row (harmonic drive, 50)")
+    deflection_noise_std1: float = _p(0.0, "rad",
+                                      "std of white strain-gauge noise on alpha1; 0 = off",
+                                      "our choice: off")
+    deflection_noise_std2: float = _p(0.0, "rad",
+                                      "std of white strain-gauge noise on alpha2; 0 = off",
+                                      "our choice: off")
+    noise_seed: float = _p(0.0, "1",
+                           "seed of the PCG64 noise generator (integer value)",
+                           "our choice")
+    encoder_velocity_cutoff: float = _p(0.0, "rad/s",
+                                        "cutoff of the 2nd-order differentiating filter "
+                                        "for hub velocities; 0 = true velocities",
+                                        "our choice: off (vendor: 2 pi 40)")
+    deflection_velocity_cutoff: float = _p(0.0, "rad/s",
+                                           "cutoff of the 2nd-order differentiating "
+                                           "filter for deflection rates; 0 = true rates",
+                                           "our choice: off (vendor: 2 pi 2)")
+    velocity_filter_damping: float = _p(0.9, "1",
+                                        "damping ratio of both velocity filters",
+                                        "vendor row (0.9)")
+    coulomb_friction1: float = _p(0.0, "N.m", "Coulomb friction on hub 1; 0 = off",
+                                  "our choice: off")
+    coulomb_friction2: float = _p(0.0, "N.m", "Coulomb friction on hub 2; 0 = off",
+                                  "our choice: off")
+    coulomb_smoothing_velocity: float = _p(0.05, "rad/s",
+                                           "friction = -Fc tanh(theta'/v): the v",
+                                           "our choice: keeps the per-step friction "
+                                           "explicit-stable (Fc dt/(2 J_hub2) ~ 0.02 rad/s "
+                                           "for Fc = 0.1 N m)")
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -213,6 +254,19 @@ class PlantParameters:
                      "dz_slope1", "dz_slope2", "tau_max1", "tau_max2"):
             if not getattr(self, name) > 0.0:
                 fail(name, "must be > 0")
+        for name in ("gear_ratio1", "gear_ratio2", "velocity_filter_damping",
+                     "coulomb_smoothing_velocity"):
+            if not getattr(self, name) > 0.0:
+                fail(name, "must be > 0")
+        for name in ("encoder_lines", "deflection_noise_std1",
+                     "deflection_noise_std2", "encoder_velocity_cutoff",
+                     "deflection_velocity_cutoff", "coulomb_friction1",
+                     "coulomb_friction2"):
+            if not getattr(self, name) >= 0.0:
+                fail(name, "must be >= 0")
+        if not (self.noise_seed >= 0.0 and self.noise_seed == int(self.noise_seed)
+                and self.noise_seed < 2.0 ** 63):
+            fail("noise_seed", "must be an integer value in [0, 2^63)")
         for name in ("m_payload", "B1", "B2", "B_link1", "B_link2"):
             if not getattr(self, name) >= 0.0:
                 fail(name, "must be >= 0")

@@ -18,6 +18,7 @@ from .actuator import applied_torque
 from .dynamics import (energy, make_fast_accelerations, model_constants,
                        tip_position)
 from .parameters import PlantParameters
+from .sensors import Sensors
 
 __all__ = ["Plant", "PlantSnapshot", "STATE_NAMES"]
 
@@ -38,6 +39,7 @@ class PlantSnapshot:
     time: float                           # s, sum of the dt stepped
     commanded_torques: Tuple[float, float]  # N m, inputs of the last step
     applied_torques: Tuple[float, float]    # N m, N(tau) of the last step
+    sensors: object = None                  # Sensors.get_state() (measured outputs)
 
 
 class Plant:
@@ -49,7 +51,8 @@ class Plant:
     """
 
     __slots__ = ("_params", "_constants", "_accelerations", "_substeps",
-                 "_state", "_time", "_commanded", "_applied", "_actuator")
+                 "_state", "_time", "_commanded", "_applied", "_actuator",
+                 "_sensors", "_friction")
 
     def __init__(self, params: Optional[PlantParameters] = None) -> None:
         self._state = [0.0] * 8
@@ -78,6 +81,16 @@ class Plant:
              params.saturation_enabled, params.tau_max1),
             (params.b_r2, params.b_l2, params.dz_slope2,
              params.saturation_enabled, params.tau_max2))
+        # Coulomb friction on the hubs (0 = off): -Fc tanh(theta'/v), evaluated at
+        # the start of the step and held with the torque (docs/plant.md).
+        self._friction = ((params.coulomb_friction1, params.coulomb_friction2,
+                           params.coulomb_smoothing_velocity)
+                          if params.coulomb_friction1 > 0.0 or params.coulomb_friction2 > 0.0
+                          else None)
+        sensors = Sensors(params)
+        self._sensors = sensors if sensors.enabled else None
+        if sensors.enabled:
+            sensors.reset(self._state)
 
     def reset(self) -> None:
         """Back to the initial state of the parameters, time 0, torques 0."""
@@ -90,6 +103,8 @@ class Plant:
         self._time = 0.0
         self._commanded = (0.0, 0.0)
         self._applied = (0.0, 0.0)
+        if self._sensors is not None:
+            self._sensors.reset(x)
 
     # ---------------------------------------------------------------- state
     @property
@@ -97,6 +112,15 @@ class Plant:
         """(theta1, alpha1, theta2, alpha2, dtheta1, dalpha1, dtheta2,
         dalpha2) [rad, rad/s]; see :data:`STATE_NAMES`."""
         return tuple(self._state)
+
+    @property
+    def measured_state(self) -> Tuple[float, ...]:
+        """What the rig's sensors report, same order as :attr:`state`
+        (ftlm_plant/sensors.py); equal to :attr:`state` when every sensor
+        model is off (the default)."""
+        if self._sensors is None:
+            return tuple(self._state)
+        return self._sensors.measured
 
     @property
     def time(self) -> float:
@@ -126,7 +150,9 @@ class Plant:
     def get_state(self) -> PlantSnapshot:
         """A copy of all evolving internal state (bit-exact)."""
         return PlantSnapshot(tuple(self._state), self._time,
-                             self._commanded, self._applied)
+                             self._commanded, self._applied,
+                             None if self._sensors is None
+                             else self._sensors.get_state())
 
     def set_state(self, snapshot: PlantSnapshot) -> None:
         """Restore a snapshot from :meth:`get_state` (bit-exact)."""
@@ -138,6 +164,8 @@ class Plant:
                            float(snapshot.commanded_torques[1]))
         self._applied = (float(snapshot.applied_torques[0]),
                          float(snapshot.applied_torques[1]))
+        if self._sensors is not None and snapshot.sensors is not None:
+            self._sensors.set_state(snapshot.sensors)
 
     # ----------------------------------------------------------------- step
     def step(self, tau1_commanded: float, tau2_commanded: float,
@@ -159,6 +187,11 @@ class Plant:
         act1, act2 = self._actuator
         u1 = applied_torque(tau1_commanded, *act1)
         u2 = applied_torque(tau2_commanded, *act2)
+        applied = (u1, u2)
+        if self._friction is not None:
+            fc1, fc2, v_s = self._friction
+            u1 -= fc1 * math.tanh(self._state[4] / v_s)
+            u2 -= fc2 * math.tanh(self._state[6] / v_s)
         f = self._accelerations
         n = self._substeps
         h = dt / n
@@ -203,4 +236,6 @@ class Plant:
         x[7] = v2
         self._time += dt
         self._commanded = (tau1_commanded, tau2_commanded)
-        self._applied = (u1, u2)
+        self._applied = applied
+        if self._sensors is not None:
+            self._sensors.update(x, dt)

@@ -11,6 +11,23 @@ Each set holds the gains of BOTH controllers (fixed-time and PSF) plus the
 plant deadzone.  The writer keeps, per SSP, only the names that the FMU of the
 component declares as parameters, and fails on a name no FMU declares.
 Gamma and Gamma_tau are diagonal gains (Gamma_i I): one scalar per joint.
+
+Our sets (issue 5, docs/reproduction.md), beside the paper's:
+
+* ``virtual-rig``: ``paper-experiment`` (Section 5.2 gains, law as written)
+  with the rig's realism switched on in the plant: encoder quantisation
+  (1024 lines, quadrature, through gears 100/50), strain-gauge noise (our
+  choice: 0.05 deg std, seed 1), the vendor's velocity filters (2 pi 40 and
+  2 pi 2 rad/s, zeta 0.9), torque saturation at the vendor limits
+  (8.39 / 1.044 N m). Deadzone: the paper's b = +-1 cannot be N m at joint 2
+  (the 1.044 N m limit would leave 4 % of the range); we read it as a command
+  unit normalised to joint 1, so b = +-1 N m at joint 1 and the same share of
+  the range, +-0.1244 N m, at joint 2 (our choice, documented in
+  docs/reproduction.md).
+* ``tuned-simulation``: ``paper-simulation`` with the fixed-time controller
+  switched to variant 1 (composite output, ftlm_controller.variants) and
+  retuned controller gains; plant and PSF as in ``paper-simulation``.
+* ``tuned-virtual-rig``: ``virtual-rig`` with the same variant/retuning.
 """
 
 from __future__ import annotations
@@ -55,12 +72,49 @@ PAPER_EXPERIMENT: dict[str, float] = {
     **_DEADZONE,  # not restated in Section 5.2: Section 4.1 values
 }
 
+_RIG_TAU_MAX = (8.3895, 1.044)   # vendor: Ktg * current limit (ftlm_plant.parameters)
+_RIG_REALISM: dict[str, float] = {
+    "plant.encoder_lines": 1024.0,
+    "plant.deflection_noise_std1": 0.05 * 3.141592653589793 / 180.0,
+    "plant.deflection_noise_std2": 0.05 * 3.141592653589793 / 180.0,
+    "plant.noise_seed": 1.0,
+    "plant.encoder_velocity_cutoff": 2.0 * 3.141592653589793 * 40.0,
+    "plant.deflection_velocity_cutoff": 2.0 * 3.141592653589793 * 2.0,
+    "plant.velocity_filter_damping": 0.9,
+    "plant.saturation_enabled": 1.0,
+    "plant.tau_max1": _RIG_TAU_MAX[0],
+    "plant.tau_max2": _RIG_TAU_MAX[1],
+    "plant.b_r1": 1.0, "plant.b_l1": -1.0,
+    "plant.b_r2": round(_RIG_TAU_MAX[1] / _RIG_TAU_MAX[0], 4),
+    "plant.b_l2": -round(_RIG_TAU_MAX[1] / _RIG_TAU_MAX[0], 4),
+}
+VIRTUAL_RIG: dict[str, float] = {**PAPER_EXPERIMENT, **_RIG_REALISM}
+
+# Variant 1 (composite output) and the retuned fixed-time gains: found by a
+# random search on the 20 s paper-simulation run (docs/reproduction.md).
+_TUNED_FIXED_TIME: dict[str, float] = {
+    "controller.variant": 1,
+    **_pair("beta", -1.4972, -0.3211),
+    **_pair("gamma", 2.2276, 0.1919),
+    **_set(K11=(40 * 0.15933, 30 * 0.15933), K21=(1 * 1.10729, 0.1 * 1.10729),
+           Gamma=(100 * 0.28147, 100 * 0.28147), Gamma_tau=(100 * 0.28147, 100 * 0.28147),
+           sigma=(0.8 * 1.08985, 0.5 * 1.08985), sigma_tau=(1 * 1.08985, 0.8 * 1.08985)),
+}
+TUNED_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_TUNED_FIXED_TIME}
+TUNED_VIRTUAL_RIG: dict[str, float] = {**VIRTUAL_RIG, **_TUNED_FIXED_TIME}
+
 PARAMETER_SETS: dict[str, dict[str, float]] = {
     "paper-simulation": PAPER_SIMULATION,
     "paper-experiment": PAPER_EXPERIMENT,
+    "virtual-rig": VIRTUAL_RIG,
+    "tuned-simulation": TUNED_SIMULATION,
+    "tuned-virtual-rig": TUNED_VIRTUAL_RIG,
 }
 
 DESCRIPTIONS = {
     "paper-simulation": "Paper Section 4.1 (simulation study)",
     "paper-experiment": "Paper Section 5.2 (experiment); xi, xi_tau and deadzone from Section 4.1",
+    "virtual-rig": "paper-experiment gains on the plant with the rig's sensors, filters and torque limits",
+    "tuned-simulation": "paper-simulation with the fixed-time law on a composite output, retuned (ours)",
+    "tuned-virtual-rig": "virtual-rig with the fixed-time law on a composite output, retuned (ours)",
 }

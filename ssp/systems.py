@@ -23,7 +23,8 @@ class SystemSpec:
     start_time: float = 0.0
     stop_time: float = 20.0
     step_size: float = 1e-3
-    parameter_sets: tuple[str, ...] = ("paper-simulation", "paper-experiment")  # first = bound default
+    parameter_sets: tuple[str, ...] = ("paper-simulation", "paper-experiment", "virtual-rig",
+                                       "tuned-simulation", "tuned-virtual-rig")  # first = bound default
     # optional ssc:LinearTransformation per connection: (start elem, start conn) -> (factor, offset)
     transformations: dict = field(default_factory=dict)
 

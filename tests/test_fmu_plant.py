@@ -14,6 +14,8 @@ from ftlm_plant import Plant, PlantParameters
 
 OUTPUTS = ["theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2",
            "dalpha1", "dalpha2", "tau1_applied", "tau2_applied", "tip_x", "tip_y"]
+# the plant's true state beside the measured outputs above (equal while the sensor models are off)
+TRUE_OUTPUTS = [f"{name}_true" for name in OUTPUTS[:8]]
 DT = 1e-3
 
 
@@ -45,7 +47,7 @@ def test_declares_units_and_no_direct_feedthrough(plant_fmu):
     md = read_model_description(plant_fmu)
     reals = [v for v in md.modelVariables if v.type == "Real"]
     assert all(v.unit for v in reals)
-    assert {o.variable.name for o in md.outputs} == set(OUTPUTS)
+    assert {o.variable.name for o in md.outputs} == set(OUTPUTS + TRUE_OUTPUTS)
     assert all(o.dependencies == [] for o in md.outputs)
 
 

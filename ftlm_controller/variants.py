@@ -1,0 +1,98 @@
+"""Variants of the fixed-time law by composition: the law's internals stay as written.
+
+``variant`` 0, :data:`AS_WRITTEN`: :class:`FixedTimeController` itself (paper
+Section 3, eqs. 12-22, 32-33) fed the hub angles theta and rates theta'.
+
+``variant`` 1, :data:`COMPOSITE`: the same law fed, per joint i, a composite
+output of hub angle and link deflection instead of the hub angle:
+
+    y_i  = theta_i  + beta_i alpha_i                       (fed as "theta_i")
+    y_i' = theta_i' + beta_i alpha_i' + gamma_i alpha_i'   (fed as "theta_i'")
+
+Why (docs/reproduction.md, "Why the links ring"): the paper's Q = [theta, l]
+lets the tracked coordinates include the flexible ones, with their desired
+values zero. With two actuators we cannot track four coordinates, so each
+joint tracks one combination: f1_i = y_i - theta_d_i = (theta_i - theta_d_i)
++ beta_i (alpha_i - 0) is eq. 12 on that output, and the extra gamma_i alpha_i'
+in the rate makes f2_i = y_i' - lambda1_i (eq. 13) contain the rate error of the
+flexible coordinate, alpha_i' - 0. Nothing inside the law changes: gains,
+barrier, networks and adaptation act on y exactly as they act on theta in the
+as-written law (so the barrier |f1| < k_b is now on the composite error; the
+hub error |theta - theta_d| is reported by the metrics separately).
+beta_i < 0 makes the hub yield to the deflection (the hub reference becomes
+theta_d - beta alpha: a reference shaped by the deflection); gamma_i > 0 is a
+deflection-rate term in the torque's velocity error, the classic active
+damping of a flexible link by its own hub. Both at 0 give the as-written law
+bit for bit (a test checks this).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from .fixed_time import FixedTimeController
+from .gains import FixedTimeGains
+
+__all__ = ["AS_WRITTEN", "COMPOSITE", "VARIANTS", "CompositeOutputController", "make_fixed_time"]
+
+AS_WRITTEN = 0
+COMPOSITE = 1
+VARIANTS = {AS_WRITTEN: "as written (hub angles)", COMPOSITE: "composite output theta + beta alpha"}
+
+
+class CompositeOutputController:
+    """The fixed-time law on y = theta + beta alpha, y' = theta' + (beta + gamma) alpha'.
+
+    Same compute/advance/get_state API as FixedTimeController, with the
+    deflections as two more arguments (``uses_deflection`` tells the caller
+    to pass them). Diagnostics are the wrapped law's (attribute access is
+    forwarded), so ``f1`` is the composite error.
+    """
+
+    uses_deflection = True
+
+    def __init__(self, gains: FixedTimeGains | None = None, beta=(0.0, 0.0), gamma=(0.0, 0.0)) -> None:
+        self.law = FixedTimeController(gains)
+        self.beta = np.array([float(beta[0]), float(beta[1])])
+        self.gamma = np.array([float(gamma[0]), float(gamma[1])])
+        if not np.all(np.isfinite(self.beta)) or not np.all(np.isfinite(self.gamma)):
+            raise ValueError(f"composite output: beta = {beta!r}, gamma = {gamma!r} must be finite")
+        self._rate = self.beta + self.gamma
+
+    def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d, alpha=(0.0, 0.0), dalpha=(0.0, 0.0)):
+        """Torque [N.m] of the law at y, y' (see module doc); pure like the law's compute."""
+        alpha = np.asarray(alpha, dtype=float)
+        dalpha = np.asarray(dalpha, dtype=float)
+        y = np.asarray(theta, dtype=float) + self.beta * alpha
+        dy = np.asarray(dtheta, dtype=float) + self._rate * dalpha
+        return self.law.compute(y, dy, theta_d, dtheta_d, ddtheta_d)
+
+    def advance(self, dt: float) -> None:
+        self.law.advance(dt)
+
+    def get_state(self) -> dict:
+        return self.law.get_state()
+
+    def set_state(self, state: dict) -> None:
+        self.law.set_state(state)
+
+    def reset(self) -> None:
+        self.law.reset()
+
+    def diagnostics(self) -> dict:
+        return self.law.diagnostics()
+
+    def __getattr__(self, name):
+        # diagnostics (f1, f2, lambda1, weight_norm, barrier_status, ...) are the law's
+        if name == "law":
+            raise AttributeError(name)
+        return getattr(self.law, name)
+
+
+def make_fixed_time(gains: FixedTimeGains | None = None, variant: int = AS_WRITTEN,
+                    beta=(0.0, 0.0), gamma=(0.0, 0.0)):
+    """The controller object of a ``variant`` (0 as written, 1 composite output)."""
+    if variant == AS_WRITTEN:
+        return FixedTimeController(gains)
+    if variant == COMPOSITE:
+        return CompositeOutputController(gains, beta, gamma)
+    raise ValueError(f"variant = {variant!r}: must be 0 (as written) or 1 (composite output)")

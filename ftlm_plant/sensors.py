@@ -1,0 +1,170 @@
+"""What the rig's sensors report: encoder quantisation, strain-gauge noise, filtered velocities.
+
+The plant's state is the truth; a controller on the rig sees measurements.
+:class:`Sensors` turns the true state at a communication point into the
+measured state, with the realism switched on by :class:`PlantParameters`
+fields (all default off, so measurements equal the truth bit for bit):
+
+``encoder_lines`` (0 = off; the rig: 1024)
+    Quadrature optical encoder at the motor shaft (paper Section 5.1, 1024
+    lines per revolution), read through the harmonic drive: joint resolution
+    q_i = 2 pi / (4 lines Kg_i) with Kg = ``gear_ratio1/2`` (vendor rows:
+    100 and 50), i.e. 1.53e-5 rad and 3.07e-5 rad. Measured hub angle
+    q_i round(theta_i / q_i) (count relative to the zero initial angle).
+``deflection_noise_std1/2`` (0 = off)
+    Additive white Gaussian noise on the strain-gauge deflection alpha_i, one
+    draw per communication point from numpy's PCG64 seeded with
+    ``noise_seed`` (deterministic; the generator state is part of the
+    snapshot, so get/set state restores it bit-exactly).
+``encoder_velocity_cutoff``, ``deflection_velocity_cutoff`` (0 = off)
+    Velocities are not measured on the rig: the vendor differentiates the
+    position signals through the second-order filter
+    H(s) = wc^2 s / (s^2 + 2 zeta wc s + wc^2) (plant notes, vendor rows:
+    wc = 2 pi 40 rad/s for the encoders, 2 pi 2 rad/s for the strain gauges,
+    zeta = ``velocity_filter_damping`` = 0.9), fed with the *measured*
+    (quantised / noisy) positions. Off: the true velocity is reported.
+
+Discretisation: the filter's state x = (p, p') with p'' = wc^2 (u - p) -
+2 zeta wc p' is advanced over each communication step exactly (matrix
+exponential, zero-order hold) with u held at the sample taken at the end of
+the step; the estimate is p'. The filter starts at rest at the initial
+measured position.
+"""
+from __future__ import annotations
+
+import math
+from typing import Optional, Tuple
+
+import numpy as np
+
+from .parameters import PlantParameters
+
+__all__ = ["Sensors", "SensorSnapshot", "encoder_resolution", "quantise",
+           "VelocityFilter", "realism_enabled"]
+
+
+def encoder_resolution(lines: float, gear_ratio: float) -> float:
+    """Joint-side resolution [rad] of a quadrature encoder on the motor shaft."""
+    return 2.0 * math.pi / (4.0 * lines * gear_ratio)
+
+
+def quantise(angle: float, resolution: float) -> float:
+    """The angle an incremental encoder of that resolution reports (nearest count)."""
+    return resolution * round(angle / resolution)
+
+
+def realism_enabled(p: PlantParameters) -> bool:
+    """True if any sensor model is switched on (then measurements differ from truth)."""
+    return bool(p.encoder_lines > 0.0 or p.deflection_noise_std1 > 0.0
+                or p.deflection_noise_std2 > 0.0 or p.encoder_velocity_cutoff > 0.0
+                or p.deflection_velocity_cutoff > 0.0)
+
+
+class VelocityFilter:
+    """Exact ZOH discretisation of H(s) = wc^2 s / (s^2 + 2 zeta wc s + wc^2) (see module doc)."""
+
+    __slots__ = ("wc", "zeta", "_dt", "_ad", "_bd")
+
+    def __init__(self, wc: float, zeta: float) -> None:
+        self.wc = float(wc)
+        self.zeta = float(zeta)
+        self._dt = None
+        self._ad = self._bd = None
+
+    def _discretise(self, dt: float) -> None:
+        from scipy.linalg import expm
+
+        wc, z = self.wc, self.zeta
+        # augmented [[A, B], [0, 0]] gives Ad and Bd in one exponential
+        m = np.zeros((3, 3))
+        m[0, 1] = 1.0
+        m[1, 0] = -wc * wc
+        m[1, 1] = -2.0 * z * wc
+        m[1, 2] = wc * wc
+        e = expm(m * dt)
+        self._ad = (e[0, 0], e[0, 1], e[1, 0], e[1, 1])
+        self._bd = (e[0, 2], e[1, 2])
+        self._dt = dt
+
+    def step(self, state: Tuple[float, float], u: float, dt: float) -> Tuple[float, float]:
+        """New (p, p') after dt with input u held."""
+        # a master's dt = t_next - t varies in the last bits: re-discretise only for a real change
+        if self._dt is None or abs(dt - self._dt) > 1e-9 * self._dt:
+            self._discretise(dt)
+        a, b, c, d = self._ad
+        e, f = self._bd
+        p, v = state
+        return (a * p + b * v + e * u, c * p + d * v + f * u)
+
+
+class SensorSnapshot(tuple):
+    """(measured 8-tuple, filter states, rng state): a copy of everything Sensors evolves."""
+
+
+class Sensors:
+    """Measured state from the true state (order of ``Plant.state``)."""
+
+    def __init__(self, p: PlantParameters) -> None:
+        self.enabled = realism_enabled(p)
+        self._res = ((encoder_resolution(p.encoder_lines, p.gear_ratio1),
+                      encoder_resolution(p.encoder_lines, p.gear_ratio2))
+                     if p.encoder_lines > 0.0 else None)
+        self._noise = (p.deflection_noise_std1, p.deflection_noise_std2)
+        self._seed = int(p.noise_seed)
+        z = p.velocity_filter_damping
+        self._enc_filter = (VelocityFilter(p.encoder_velocity_cutoff, z)
+                            if p.encoder_velocity_cutoff > 0.0 else None)
+        self._def_filter = (VelocityFilter(p.deflection_velocity_cutoff, z)
+                            if p.deflection_velocity_cutoff > 0.0 else None)
+        self._rng: Optional[np.random.Generator] = None
+        self._filters = [(0.0, 0.0)] * 4      # (p, p') per measured position theta1, alpha1, theta2, alpha2
+        self.measured: Tuple[float, ...] = (0.0,) * 8
+
+    def reset(self, true_state) -> None:
+        """Start: new RNG from the seed, filters at rest at the first measured positions."""
+        self._rng = np.random.Generator(np.random.PCG64(self._seed))
+        positions = self._positions(true_state)
+        self._filters = [(x, 0.0) for x in positions]
+        self.measured = self._assemble(true_state, positions, reset=True)
+
+    def update(self, true_state, dt: float) -> None:
+        """New measurement at the end of a step of length dt."""
+        positions = self._positions(true_state)
+        filters = self._filters
+        for k, flt in enumerate((self._enc_filter, self._def_filter, self._enc_filter, self._def_filter)):
+            if flt is not None:
+                filters[k] = flt.step(filters[k], positions[k], dt)
+        self.measured = self._assemble(true_state, positions)
+
+    def _positions(self, x):
+        th1, al1, th2, al2 = x[0], x[1], x[2], x[3]
+        if self._res is not None:
+            th1 = quantise(th1, self._res[0])
+            th2 = quantise(th2, self._res[1])
+        n1, n2 = self._noise
+        if n1 > 0.0 or n2 > 0.0:
+            w = self._rng.standard_normal(2)
+            al1 += n1 * float(w[0])
+            al2 += n2 * float(w[1])
+        return (th1, al1, th2, al2)
+
+    def _assemble(self, x, positions, reset=False):
+        f = self._filters
+        vel = list(x[4:8])
+        for k, flt in ((0, self._enc_filter), (1, self._def_filter), (2, self._enc_filter),
+                       (3, self._def_filter)):
+            if flt is not None:
+                vel[k] = f[k][1]
+        return (positions[0], positions[1], positions[2], positions[3], vel[0], vel[1], vel[2], vel[3])
+
+    def get_state(self) -> SensorSnapshot:
+        rng = None if self._rng is None else self._rng.bit_generator.state
+        return SensorSnapshot((self.measured, tuple(self._filters), rng))
+
+    def set_state(self, snapshot: SensorSnapshot) -> None:
+        measured, filters, rng = snapshot
+        self.measured = tuple(float(v) for v in measured)
+        self._filters = [tuple(map(float, s)) for s in filters]
+        if rng is not None:
+            self._rng = np.random.Generator(np.random.PCG64(self._seed))
+            self._rng.bit_generator.state = rng
