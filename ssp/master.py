@@ -89,38 +89,36 @@ def _read_dependencies(unzipdir: Path, md, where: str) -> dict[str, list[str] | 
 
 
 class _Log:
-    """The FMU's log messages, kept per component (fmi2CallbackLogger).
+    """The log messages of one FMU instance (see ssp.fmu_log for the routing).
 
     Messages at status warning or worse are also echoed to stderr, prefixed
     with the component's name; the last error explains a failed call.
     """
 
     def __init__(self, name):
-        from fmpy import calloc, free
-        from fmpy.fmi2 import (fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
-                               fmi2CallbackFunctions, fmi2CallbackLoggerTYPE)
-        from fmpy.logging import addLoggerProxy
+        from .fmu_log import callbacks
 
         self.name = name
         self.errors: list[str] = []
-        self.callbacks = fmi2CallbackFunctions()
-        self.callbacks.logger = fmi2CallbackLoggerTYPE(self._receive)
-        self.callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self.callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self.callbacks))   # formats printf-style messages
+        self.callbacks, self.key = callbacks(self._receive)
 
-    def _receive(self, component, instance, status, category, message):
-        text = message.decode("utf-8", "replace") if message else ""
+    def _receive(self, status, text):
         if status >= 3:
             self.errors.append(text)
         if status >= 1:
-            sys.stderr.write(f"ftlm: {self.name}: [{_STATUS[status] if status < len(_STATUS) else status}] {text}\n")
+            label = _STATUS[status] if status < len(_STATUS) else status
+            sys.stderr.write(f"ftlm: {self.name}: [{label}] {text}\n")
 
     def take_error(self) -> str:
         """The last error logged since the previous call, or ''."""
         text = self.errors[-1] if self.errors else ""
         self.errors.clear()
         return text
+
+    def close(self):
+        from .fmu_log import release
+
+        release(self.key)
 
 
 class _Comp:
@@ -532,13 +530,10 @@ class Simulation:
     def close(self):
         for c in getattr(self, "_comps", []):
             try:
-                c.fmu.freeInstance()
+                c.fmu.freeInstance()  # fmpy also unloads the library here: once is all
             except Exception:
                 pass
-            try:
-                c.fmu.freeLibrary()
-            except Exception:
-                pass
+            c.log.close()
         self._comps = []
         if self._own_package and getattr(self, "package", None) is not None:
             self.package.close()

@@ -1,16 +1,8 @@
 """Open an FMU through fmpy with its log messages captured (test helper)."""
-import ctypes
-
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import (
-    FMU2Slave,
-    fmi2CallbackAllocateMemoryTYPE,
-    fmi2CallbackFreeMemoryTYPE,
-    fmi2CallbackFunctions,
-    fmi2CallbackLoggerTYPE,
-)
-from fmpy import calloc, free
-from fmpy.logging import addLoggerProxy
+from fmpy.fmi2 import FMU2Slave
+
+from ssp import fmu_log
 
 
 class OpenedFMU:
@@ -21,11 +13,7 @@ class OpenedFMU:
         self.unzip_dir = unzip_dir or extract(path)
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
         self.messages = []
-        self._callbacks = fmi2CallbackFunctions()
-        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
-        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
-        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        addLoggerProxy(ctypes.byref(self._callbacks))
+        self._callbacks, self._log_key = fmu_log.callbacks(self._log)
         self.slave = FMU2Slave(
             guid=self.description.guid,
             unzipDirectory=self.unzip_dir,
@@ -34,8 +22,8 @@ class OpenedFMU:
         )
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
 
-    def _log(self, component, instance, status, category, message):
-        self.messages.append((status, message.decode("utf-8")))
+    def _log(self, status, message):
+        self.messages.append((status, message))
 
     def initialize(self, start_values=None, start_time=0.0):
         self.slave.setupExperiment(startTime=start_time)
@@ -68,3 +56,4 @@ class OpenedFMU:
         except Exception:
             pass
         self.slave.freeInstance()
+        fmu_log.release(self._log_key)

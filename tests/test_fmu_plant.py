@@ -154,3 +154,18 @@ def test_fmu_runs_from_its_own_resources(plant_fmu, tmp_path):
                           cwd=tmp_path, check=True)
     loaded_from = done.stdout.strip().splitlines()[-1]
     assert "resources" in loaded_from and "ftlm_plant" in loaded_from
+
+
+def test_log_messages_reach_the_instance_that_logged_them(plant_fmu):
+    """fmpy keeps one logger per process: ssp.fmu_log routes by componentEnvironment."""
+    first, second = OpenedFMU(plant_fmu, "first"), OpenedFMU(plant_fmu, "second")
+    try:
+        first.initialize({"Ks1": -2.0})
+        second.initialize()
+        with pytest.raises(FMICallException):
+            second.slave.doStep(0.0, -1.0)
+        assert "Ks1" in first.log_text() and "step size" not in first.log_text()
+        assert "step size" in second.log_text() and "Ks1" not in second.log_text()
+    finally:
+        first.close()
+        second.close()
