@@ -1,18 +1,52 @@
 """Build the product: every FMU, then every SSP system that ships them."""
 from __future__ import annotations
 
+import sys
+import tempfile
 from pathlib import Path
 
 from . import systems
+from .errors import FtlmError
 from .writer import build_ssp
 
 
-def build_all(out_dir: Path) -> dict[str, Path]:
-    """Write ``out_dir/fmus/*.fmu`` and ``out_dir/<System>.ssp``; name -> path."""
+def build_all(out_dir: Path, cross_check: bool = False) -> dict[str, Path]:
+    """Write ``out_dir/fmus/*.fmu`` (pythonfmu and native C FMUs) and ``out_dir/<System>.ssp``;
+    with ``cross_check``, also the FMI Cross-Check bundles under ``out_dir/cross-check/fmus/``.
+    Returns name -> path.
+
+    The native FMUs need a C compiler; on a machine without one they are left
+    out with a notice (the product's SSPs use only the pythonfmu FMUs)."""
     from fmu_src.build import build_fmus
 
+    from .native import NATIVE_MODELS, build_native_fmus, c_compiler
+
     out_dir = Path(out_dir)
-    products = dict(build_fmus(out_dir / "fmus"))
+    fmus = dict(build_fmus(out_dir / "fmus"))
+    if c_compiler():
+        fmus.update(build_native_fmus(out_dir / "fmus"))
+    else:
+        print(f"ftlm build: no C compiler (set CC or install gcc): native FMUs "
+              f"{', '.join(NATIVE_MODELS)} not built", file=sys.stderr)
+    products = dict(fmus)
+    ssps = {}
     for system in systems.SYSTEMS.values():
-        products[system.name] = build_ssp(system, out_dir / "fmus", out_dir / f"{system.name}.ssp")
+        ssps[system.name] = build_ssp(system, out_dir / "fmus", out_dir / f"{system.name}.ssp")
+    products.update(ssps)
+    if cross_check:
+        if not c_compiler():
+            raise FtlmError("build --cross-check: the native FMUs' bundles need a C compiler (set CC or install gcc)")
+        from .crosscheck import write_bundles
+        from .interop import NATIVE_PLANT_MAP, RIGID_ARM_MAP
+        from .replace import replace_component
+
+        with tempfile.TemporaryDirectory(prefix="ftlm-cross-check-") as tmp:
+            replaced = {
+                "FTLMPlantNative": replace_component(ssps["FTLM"], "plant", fmus["FTLMPlantNative"],
+                                                     NATIVE_PLANT_MAP, Path(tmp) / "FTLM_native.ssp"),
+                "RigidArm2": replace_component(ssps["FTLM"], "plant", fmus["RigidArm2"], RIGID_ARM_MAP,
+                                               Path(tmp) / "FTLM_rigid.ssp"),
+            }
+            bundles = write_bundles(out_dir / "cross-check", fmus, ssps, replaced)
+        products.update({f"cross-check:{m}": p for m, p in bundles.items()})
     return products

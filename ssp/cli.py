@@ -29,6 +29,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     b = sub.add_parser("build", help="build the FMUs and the SSP packages FTLM.ssp and FTLM_PSF.ssp")
     b.add_argument("--output-dir", default="build", type=Path)
+    b.add_argument("--cross-check", action="store_true",
+                   help="also write FMI Cross-Check bundles under OUTPUT_DIR/cross-check/fmus/ (docs/interop.md)")
 
     r = sub.add_parser("run", help="simulate an SSP package")
     r.add_argument("ssp", type=Path)
@@ -40,19 +42,34 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--output", type=Path, help="CSV result file (default: <ssp stem>.csv)")
     r.add_argument("--signals", nargs="+", metavar="component.connector")
     r.add_argument("--quiet", action="store_true")
+    r.add_argument("--replace", metavar="COMPONENT=PATH.fmu",
+                   help="put this FMI 2.0 co-simulation FMU in COMPONENT's place (interface checked first)")
+    r.add_argument("--map", dest="mapping", action="append", default=[], metavar="ours=theirs",
+                   help="with --replace: our variable name -> the new FMU's ('ours=' leaves it unconnected)")
+    r.add_argument("--save", type=Path, metavar="NEW.ssp", help="with --replace: keep the modified SSP here")
 
     i = sub.add_parser("info", help="describe an SSP package")
     i.add_argument("ssp", type=Path)
 
     c = sub.add_parser("compare", help="the main job: run both controllers, write metrics and figures")
     compare.add_arguments(c)
+
+    from . import sweep_cli
+
+    w = sub.add_parser("sweep", help="batch runs: parameter grid / Monte Carlo from a TOML spec, or --preset settling")
+    sweep_cli.add_arguments(w)
+
+    from . import bench
+
+    k = sub.add_parser("bench", help="benchmark the closed loop (ftlm run, fmpy, libcosim, floor, per-FMU latency)")
+    bench.add_arguments(k)
     return p
 
 
 def _cmd_build(args):
     from .build import build_all
 
-    for path in build_all(Path(args.output_dir)).values():
+    for path in build_all(Path(args.output_dir), cross_check=args.cross_check).values():
         print(path)
     return 0
 
@@ -62,9 +79,23 @@ def _cmd_run(args):
 
     overrides = dict(parse_override(s) for s in args.overrides)
     output = args.output or args.ssp.with_suffix(".csv")
-    result = simulate(args.ssp, stop_time=args.stop_time, step_size=args.step_size,
-                      parameter_set=args.parameters, overrides=overrides, output=output,
-                      signals=args.signals, progress=not args.quiet)
+    ssp_path, temporary = args.ssp, None
+    if args.replace is None:
+        if args.mapping or args.save:
+            raise FtlmError("--map and --save need --replace COMPONENT=PATH.fmu")
+    else:
+        from .replace import parse_mapping, parse_replace, replace_component
+
+        component, fmu = parse_replace(args.replace)
+        ssp_path = replace_component(args.ssp, component, fmu, parse_mapping(args.mapping), args.save)
+        temporary = None if args.save else ssp_path
+    try:
+        result = simulate(ssp_path, stop_time=args.stop_time, step_size=args.step_size,
+                          parameter_set=args.parameters, overrides=overrides, output=output,
+                          signals=args.signals, progress=not args.quiet)
+    finally:
+        if temporary is not None:
+            Path(temporary).unlink(missing_ok=True)
     if not args.quiet:
         print(result)
     return 0
@@ -100,10 +131,23 @@ def _cmd_compare(args):
     return compare.run(args) or 0
 
 
+def _cmd_bench(args):
+    from . import bench
+
+    return bench.run(args) or 0
+
+
+def _cmd_sweep(args):
+    from . import sweep_cli
+
+    return sweep_cli.run(args) or 0
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    handler = {"build": _cmd_build, "run": _cmd_run, "info": _cmd_info, "compare": _cmd_compare}[args.command]
+    handler = {"build": _cmd_build, "run": _cmd_run, "info": _cmd_info, "compare": _cmd_compare, "sweep": _cmd_sweep,
+               "bench": _cmd_bench}[args.command]
     try:
         return int(handler(args) or 0)
     except KeyboardInterrupt:

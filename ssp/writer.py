@@ -4,7 +4,8 @@ Layout of a package written by :func:`build_ssp`::
 
     SystemStructure.ssd
     resources/<Model>.fmu             one per component
-    resources/paper-simulation.ssv    bound by the SSD (system-level binding)
+    resources/paper-simulation.ssv    bound by the SSD (system-level binding; the same values
+                                      also inline per component with bare names, for libcosim)
     resources/paper-experiment.ssv    shipped, not bound: select with --parameters
 
 All XML is produced with lxml's element API and validated against the SSP 1.0
@@ -83,11 +84,15 @@ def ssv_tree(name: str, values: dict[str, float], description: str | None = None
     return root.getroottree()
 
 
-def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: str | None) -> etree._ElementTree:
+def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: str | None,
+             component_values: dict[str, tuple[str, dict[str, float]]] | None = None) -> etree._ElementTree:
     """Build the SystemStructureDescription for ``system``.
 
     interfaces: component name -> (model_description, connectors, resource path in the zip)
     default_binding: path of the .ssv bound at system level (or None).
+    component_values: component name -> (set name, {variable: value}): the same default
+    values again as an inline component-level binding with bare names, for importers that
+    read only component-level bindings (libcosim; docs/ssp.md, "Binding layout").
     """
     nsmap = {"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS, "oms": OMS_NS}
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=nsmap)
@@ -123,6 +128,11 @@ def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: 
                                             "UnitDefinition in the FMU and is not in ssp.units.BASE_UNITS")
                         units_used[unit] = bu
                 connector_kinds[(comp_name, name)] = (kind, vtype)
+        set_name, values = (component_values or {}).get(comp_name, (None, None))
+        if values:
+            pbs = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
+            pvs = etree.SubElement(etree.SubElement(pbs, _q("ssd", "ParameterBinding")), _q("ssd", "ParameterValues"))
+            pvs.append(ssv_tree(set_name, values).getroot())
 
     conns = etree.SubElement(sysel, _q("ssd", "Connections"))
     for se, sc, ee, ec in system.connections:
@@ -248,7 +258,13 @@ def build_ssp(system: SystemSpec, fmu_dir, out_path, parameter_sets: dict[str, d
         ssv_files[f"resources/{set_name}.ssv"] = data
 
     default = f"resources/{system.parameter_sets[0]}.ssv" if system.parameter_sets else None
-    ssd = _to_bytes(ssd_tree(system, interfaces, default))
+    component_values: dict[str, tuple[str, dict[str, float]]] = {}
+    if system.parameter_sets:
+        first = system.parameter_sets[0]
+        for full, value in _filter_set(system, first, parameter_sets[first], declared, known_elsewhere).items():
+            comp, _sep, var = full.partition(".")
+            component_values.setdefault(comp, (first, {}))[1][var] = value
+    ssd = _to_bytes(ssd_tree(system, interfaces, default, component_values))
     validate(ssd, "ssd", f"{out_path.name}:SystemStructure.ssd")
 
     out_path.parent.mkdir(parents=True, exist_ok=True)

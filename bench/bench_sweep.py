@@ -1,0 +1,101 @@
+"""Throughput of ``ftlm sweep``: runs per minute with 1 and with 2 local workers.
+
+    .venv/bin/python bench/bench_sweep.py [--runs 8] [--stop-time 5] [--ssp build/FTLM.ssp] [--workers 1 2]
+
+The same sweep (a grid of ``--runs`` values of plant.Ks2, fixed-time SSP, 10 s simulated each,
+paper-simulation, 1 ms steps) runs once per worker count into a fresh
+temporary folder (no resume).  Wall time covers everything ``run_sweep``
+does: worker start-up (spawn, import, FMU instantiation), the runs, the
+result files and the summary.  Before and after each measurement the
+1-minute load average and the busiest other processes are printed, so a
+loaded machine shows in the report.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ssp.sweep import run_sweep  # noqa: E402
+from ssp.sweep_spec import parse_spec  # noqa: E402
+
+
+def others(n=3) -> str:
+    """The busiest processes that are not this benchmark (ps, %CPU over their lifetime)."""
+    try:
+        out = subprocess.run(["ps", "-eo", "pid,ppid,pcpu,etimes,comm", "--sort=-pcpu"], capture_output=True,
+                             text=True, timeout=5).stdout.splitlines()[1:]
+    except Exception:
+        return "?"
+    me = os.getpid()
+    rows = [line.split() for line in out]
+    rows = [r for r in rows if len(r) >= 5 and int(r[0]) != me and int(r[1]) != me and r[4] != "ps"]
+    return ", ".join(f"{r[4]}({r[0]}) {r[2]}%" for r in rows[:n])
+
+
+def cpu_busy_fraction(seconds=1.0) -> float:
+    def read():
+        with open("/proc/stat") as f:
+            v = [int(x) for x in f.readline().split()[1:]]
+        return sum(v), v[3] + v[4]
+    t0, i0 = read()
+    time.sleep(seconds)
+    t1, i1 = read()
+    return 1.0 - (i1 - i0) / max(1, t1 - t0)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--runs", type=int, default=8)
+    p.add_argument("--stop-time", type=float, default=10.0)
+    p.add_argument("--ssp", default="build/FTLM.ssp")
+    p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
+    p.add_argument("--wait-idle", type=float, default=0.0,
+                   help="wait up to this many seconds for the CPUs to be < 15 %% busy before measuring")
+    p.add_argument("--repeat", type=int, default=1, help="measure each worker count this many times (best kept)")
+    args = p.parse_args(argv)
+    deadline = time.monotonic() + args.wait_idle
+    while time.monotonic() < deadline and cpu_busy_fraction(2.0) > 0.15:
+        pass
+    if not Path(args.ssp).is_file():
+        from ssp.build import build_all
+        build_all(Path(args.ssp).parent)
+
+    grid = [round(2.0 + 0.1 * i, 3) for i in range(args.runs)]
+    print(f"# bench_sweep: {args.runs} runs x {args.stop_time:g} s simulated (h = 1 ms), {args.ssp}, "
+          f"{os.cpu_count()} cores, Python {sys.version.split()[0]}")
+    print(f"idle check before: CPU busy {100 * cpu_busy_fraction():.0f} % over 1 s, load "
+          f"{os.getloadavg()[0]:.2f}; busiest: {others()}")
+    results, steadies = {}, {}
+    for w in [w for w in args.workers for _ in range(args.repeat)]:
+        with tempfile.TemporaryDirectory(prefix="bench-sweep-") as tmp:
+            spec = parse_spec({"ssp": args.ssp, "parameter_set": "paper-simulation", "stop_time": args.stop_time,
+                               "step_size": 1e-3, "grid": {"plant.Ks2": grid}, "output": {"path": tmp}}, "bench")
+            load0 = os.getloadavg()[0]
+            t0 = time.perf_counter()
+            report = run_sweep(spec, workers=w, quiet=True)
+            wall = time.perf_counter() - t0
+            per_run = [r["wall_time_s"] for r in report.rows]
+            assert report.counts["ok"] == args.runs, report.counts
+            rate = args.runs / wall * 60
+            steady = args.runs / (wall - report.startup) * 60
+            results[w] = max(results.get(w, 0.0), rate)
+            steadies[w] = max(steadies.get(w, 0.0), steady)
+            print(f"workers {w}: {wall:.1f} s wall ({report.startup:.1f} s worker start-up), {rate:.1f} runs/min "
+                  f"end to end, {steady:.1f} runs/min after start-up; per run in the worker "
+                  f"{min(per_run):.2f}..{max(per_run):.2f} s (mean {sum(per_run) / len(per_run):.2f} s); "
+                  f"load {load0:.2f} -> {os.getloadavg()[0]:.2f}; busiest: {others()}")
+    if 1 in results and 2 in results:
+        print(f"speed-up 2 vs 1 workers: {results[2] / results[1]:.2f}x end to end, "
+              f"{steadies[2] / steadies[1]:.2f}x after start-up")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,217 @@
+"""Interface tables of the native (C) FMUs and the generator of their
+modelDescription.xml and sources/variables.h.
+
+Run ``python native/models.py`` after changing a table: it rewrites the two
+generated files of each model (they are committed, so the source FMUs in
+``native/<Model>/`` are complete without Python). ``tests/test_native_fmus.py``
+checks that the committed files are what this script writes.
+
+This file is only a code generator: the FMUs themselves need neither Python
+nor this file at run time.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from xml.sax.saxutils import quoteattr
+
+HERE = Path(__file__).resolve().parent
+
+# SI base-unit exponents (FMI 2.0 section 2.2.2)
+UNITS = {
+    "1": {}, "s": {"s": 1}, "m": {"m": 1}, "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2},
+    "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2}, "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
+    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
+}
+
+# PlantParameters fields the native plant implements (the default behaviour of
+# the Python plant: every field of ftlm_plant as of issue 6). Values, units and
+# descriptions are read from PlantParameters when the files are generated.
+PLANT_REAL_PARAMETERS = (
+    "m_link1", "m_link2", "L1", "L2", "J_link1", "J_link2", "lc2", "m_elbow", "J_hub1", "J_hub2",
+    "Ks1", "Ks2", "B1", "B2", "B_link1", "B_link2", "m_payload",
+    "b_r1", "b_r2", "b_l1", "b_l2", "dz_slope1", "dz_slope2", "tau_max1", "tau_max2",
+    "theta1_0", "alpha1_0", "theta2_0", "alpha2_0", "dtheta1_0", "dalpha1_0", "dtheta2_0", "dalpha2_0",
+)
+
+PLANT_OUTPUTS = (
+    ("theta1", "rad", "hub angle of motor 1"),
+    ("theta2", "rad", "hub angle of motor 2, relative to the tip of link 1"),
+    ("dtheta1", "rad/s", "hub angular velocity of motor 1"),
+    ("dtheta2", "rad/s", "hub angular velocity of motor 2 (relative)"),
+    ("alpha1", "rad", "deflection of link 1 with respect to hub 1"),
+    ("alpha2", "rad", "deflection of link 2 with respect to hub 2"),
+    ("dalpha1", "rad/s", "deflection rate of link 1"),
+    ("dalpha2", "rad/s", "deflection rate of link 2"),
+    ("tau1_applied", "N.m", "joint 1 torque after saturation and deadzone (held over the last step)"),
+    ("tau2_applied", "N.m", "joint 2 torque after saturation and deadzone (held over the last step)"),
+    ("tip_x", "m", "x of the tip of link 2 in the base frame"),
+    ("tip_y", "m", "y of the tip of link 2 in the base frame"),
+)
+
+
+def plant_table():
+    import dataclasses
+
+    sys.path.insert(0, str(HERE.parent))
+    from ftlm_plant import PlantParameters
+
+    fields = {f.name: f for f in dataclasses.fields(PlantParameters)}
+    rows = [("tau1", "input", "Real", "N.m", "commanded joint 1 torque, before the deadzone", 0.0),
+            ("tau2", "input", "Real", "N.m", "commanded joint 2 torque, before the deadzone", 0.0)]
+    rows += [(n, "output", "Real", u, d, None) for n, u, d in PLANT_OUTPUTS]
+    for name in PLANT_REAL_PARAMETERS:
+        f = fields[name]
+        rows.append((name, "parameter", "Real", f.metadata["unit"],
+                     f"{f.metadata['description']} (default: {f.metadata['source']})", float(f.default)))
+    for name, vtype in (("saturation_enabled", "Boolean"), ("substeps", "Integer")):
+        f = fields[name]
+        rows.append((name, "parameter", vtype, None,
+                     f"{f.metadata['description']} (default: {f.metadata['source']})", f.default))
+    return rows
+
+
+def rigid_arm_table():
+    """A rigid two-link arm (no link flexibility) with its own naming.
+
+    Defaults: the rigid limit of the FTLM plant's default data (links locked to
+    their hubs): I1 = J_hub1 + J_link1 + (m_elbow + m_link2) L1^2, I2 = J_hub2 + J_link2,
+    coupling c = L1 m_link2 lc2 (docs/interop.md).
+    """
+    I1 = 0.06353616 + 0.02 + (1.158 + 0.42) * 0.35 * 0.35
+    I2 = 0.00301955 + 0.013
+    c = 0.35 * 0.42 * 0.15
+    return [
+        ("torque1", "input", "Real", "N.m", "shoulder motor torque command", 0.0),
+        ("torque2", "input", "Real", "N.m", "elbow motor torque command", 0.0),
+        ("q1", "output", "Real", "rad", "shoulder angle", None),
+        ("q2", "output", "Real", "rad", "elbow angle (relative to link 1)", None),
+        ("qd1", "output", "Real", "rad/s", "shoulder angular velocity", None),
+        ("qd2", "output", "Real", "rad/s", "elbow angular velocity", None),
+        ("x_tip", "output", "Real", "m", "x of the tip of link 2", None),
+        ("y_tip", "output", "Real", "m", "y of the tip of link 2", None),
+        ("inertia1", "parameter", "Real", "kg.m2", "inertia turning with q1 about joint 1 (hub 1, link 1, elbow masses)", I1),
+        ("inertia2", "parameter", "Real", "kg.m2", "inertia turning with q1 + q2 about joint 2 (hub 2, link 2)", I2),
+        ("coupling", "parameter", "Real", "kg.m2", "l1 * m2 * lc2: amplitude of the cos(q2) inertia coupling", c),
+        ("friction1", "parameter", "Real", "N.m.s/rad", "viscous friction on qd1", 4.0),
+        ("friction2", "parameter", "Real", "N.m.s/rad", "viscous friction on qd2", 1.5),
+        ("length1", "parameter", "Real", "m", "length of link 1", 0.35),
+        ("length2", "parameter", "Real", "m", "length of link 2", 0.30),
+        ("deadband_hi1", "parameter", "Real", "N.m", "upper deadzone breakpoint, joint 1 (>= 0)", 1.0),
+        ("deadband_lo1", "parameter", "Real", "N.m", "lower deadzone breakpoint, joint 1 (<= 0)", -1.0),
+        ("deadband_hi2", "parameter", "Real", "N.m", "upper deadzone breakpoint, joint 2 (>= 0)", 1.0),
+        ("deadband_lo2", "parameter", "Real", "N.m", "lower deadzone breakpoint, joint 2 (<= 0)", -1.0),
+        ("q1_start", "parameter", "Real", "rad", "initial q1", 0.0),
+        ("q2_start", "parameter", "Real", "rad", "initial q2", 0.0),
+    ]
+
+
+MODELS = {
+    "FTLMPlantNative": dict(
+        table=plant_table, guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}",
+        description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), "
+                    "native C: needs no Python at load time.",
+    ),
+    "RigidArm2": dict(
+        table=rigid_arm_table, guid="{b7d0e4a2-8c31-4f55-a1e7-2a11d0a2c0de}",
+        description="Rigid planar two-link arm (no link flexibility), torque inputs with deadzone, RK4; "
+                    "variables named q1, q2, qd1, qd2, torque1, torque2.",
+    ),
+}
+
+
+def _fmt(value):
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    return repr(float(value))
+
+
+def model_description(name: str) -> str:
+    spec = MODELS[name]
+    rows = spec["table"]()
+    used = []
+    for r in rows:
+        if r[3] and r[3] not in used:
+            used.append(r[3])
+    out = ['<?xml version="1.0" encoding="UTF-8"?>',
+           f'<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{spec["guid"]}" '
+           f'description={quoteattr(spec["description"])} generationTool="ftlm native/models.py" '
+           'variableNamingConvention="flat" numberOfEventIndicators="0">',
+           f'  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true" '
+           'canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">',
+           '    <SourceFiles>', f'      <File name="{name}.c"/>', '    </SourceFiles>',
+           '  </CoSimulation>', '  <UnitDefinitions>']
+    for u in used:
+        exps = UNITS[u]
+        if exps:
+            attrs = " ".join(f'{k}="{v}"' for k, v in exps.items())
+            out.append(f'    <Unit name="{u}">\n      <BaseUnit {attrs}/>\n    </Unit>')
+        else:
+            out.append(f'    <Unit name="{u}"/>')
+    out += ['  </UnitDefinitions>', '  <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>',
+            '  <ModelVariables>']
+    for vr, (vname, causality, vtype, unit, text, start) in enumerate(rows):
+        out.append(f'    <!-- index {vr + 1} -->')
+        var = "fixed" if causality == "parameter" else ("continuous" if vtype == "Real" else "discrete")
+        attrs = f'name="{vname}" valueReference="{vr}" description={quoteattr(text)} causality="{causality}" variability="{var}"'
+        if causality == "parameter":
+            attrs += ' initial="exact"'
+        out.append(f'    <ScalarVariable {attrs}>')
+        elem = f'      <{vtype}'
+        if unit and vtype == "Real":
+            elem += f' unit="{unit}"'
+        if start is not None:
+            elem += f' start="{_fmt(start)}"'
+        out.append(elem + '/>')
+        out.append('    </ScalarVariable>')
+    out += ['  </ModelVariables>', '  <ModelStructure>', '    <Outputs>']
+    outputs = [i + 1 for i, r in enumerate(rows) if r[1] == "output"]
+    params = " ".join(str(i + 1) for i, r in enumerate(rows) if r[1] == "parameter")
+    for i in outputs:
+        out.append(f'      <Unknown index="{i}" dependencies=""/>')
+    out += ['    </Outputs>', '    <InitialUnknowns>']
+    for i in outputs:
+        out.append(f'      <Unknown index="{i}" dependencies="{params}"/>')
+    out += ['    </InitialUnknowns>', '  </ModelStructure>', '</fmiModelDescription>', '']
+    return "\n".join(out)
+
+
+def variables_header(name: str) -> str:
+    """The C side of the table: value references, names, causalities, start values."""
+    rows = MODELS[name]["table"]()
+    guard = f"{name.upper()}_VARIABLES_H"
+    out = [f"/* Generated by native/models.py from the table of {name}: do not edit. */",
+           f"#ifndef {guard}", f"#define {guard}", "",
+           f'#define MODEL_IDENTIFIER_STRING "{name}"', f'#define MODEL_GUID "{MODELS[name]["guid"]}"',
+           f"#define N_VARIABLES {len(rows)}", ""]
+    for vr, r in enumerate(rows):
+        out.append(f"#define VR_{r[0]} {vr}")
+    out += ["", "/* causality: 0 input, 1 output, 2 parameter; type: 0 Real, 1 Integer, 2 Boolean */",
+            "static const VariableInfo VARIABLES[N_VARIABLES] = {"]
+    for r in rows:
+        caus = {"input": 0, "output": 1, "parameter": 2}[r[1]]
+        vtype = {"Real": 0, "Integer": 1, "Boolean": 2}[r[2]]
+        start = 0.0 if r[5] is None else float(r[5])
+        out.append(f'    {{"{r[0]}", {caus}, {vtype}, {start!r}}},')
+    out += ["};", "", f"#endif /* {guard} */", ""]
+    return "\n".join(out)
+
+
+def generated_files(name: str) -> dict[Path, str]:
+    return {HERE / name / "modelDescription.xml": model_description(name),
+            HERE / name / "sources" / "variables.h": variables_header(name)}
+
+
+def main() -> int:
+    for name in MODELS:
+        for path, text in generated_files(name).items():
+            path.write_text(text)
+            print(path)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,133 @@
+"""Running our SSPs in other importers: libcosim (libcosimpy) and fmpy's SSP simulator.
+
+See docs/interop.md. Both helpers return ``(time, {"component.variable": values})``
+with one sample per communication point after t0 (libcosim) or including t0 (fmpy).
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FtlmError
+
+__all__ = ["RIGID_ARM_MAP", "NATIVE_PLANT_MAP", "run_libcosim", "run_fmpy_ssp", "to_nanoseconds"]
+
+#: ``--map`` for putting native/RigidArm2 in the plant's place: ours (FTLMPlant names) -> theirs.
+#: The rigid arm has no link deflection: alpha*/dalpha* are left unconnected (the controller
+#: keeps its start value 0 for them).
+RIGID_ARM_MAP = {
+    "theta1": "q1", "theta2": "q2", "dtheta1": "qd1", "dtheta2": "qd2",
+    "alpha1": "", "alpha2": "", "dalpha1": "", "dalpha2": "",
+    "tau1": "torque1", "tau2": "torque2",
+    "b_r1": "deadband_hi1", "b_l1": "deadband_lo1", "b_r2": "deadband_hi2", "b_l2": "deadband_lo2",
+}
+#: the native plant uses our names: no mapping
+NATIVE_PLANT_MAP: dict[str, str] = {}
+
+
+def to_nanoseconds(step_size: float) -> int:
+    """libcosim's time unit: an integer number of nanoseconds (exact for our 1 ms)."""
+    ns = round(step_size * 1e9)
+    if ns <= 0 or abs(ns - step_size * 1e9) > 1e-6 * max(1.0, step_size * 1e9):
+        raise FtlmError(f"step size {step_size!r} s is not a whole number of nanoseconds (libcosim)")
+    return int(ns)
+
+
+def run_libcosim(ssp_path, stop_time: float, step_size: float | None = None, signals=None,
+                 initial_values: dict[str, float] | None = None):
+    """Load ``ssp_path`` with libcosim's own SSP loader and step it with its fixed-step master.
+
+    ``step_size`` None: libcosim takes the osp:FixedStepAlgorithm baseStepSize of the SSD.
+    ``initial_values``: {"component.variable": value} applied with libcosim's
+    real_initial_value (libcosim's way to set a parameter set it cannot select).
+    Returns (time [s], {"component.variable": array}) sampled after every step.
+    """
+    from libcosimpy.CosimExecution import CosimExecution
+    from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
+    from libcosimpy.CosimObserver import CosimObserver
+
+    log_output_level(CosimLogLevel.ERROR)
+    path = str(Path(ssp_path).resolve())
+    ex = (CosimExecution.from_ssp_file(path) if step_size is None
+          else CosimExecution.from_ssp_file(path, step_size=to_nanoseconds(step_size)))
+    if ex is None:
+        raise FtlmError(f"libcosim could not load {ssp_path}")
+    slaves = {i.name.decode(): i.index for i in ex.slave_infos()}
+    refs = {c: {v.name.decode(): v.reference for v in ex.slave_variables(i)} for c, i in slaves.items()}
+    for name, value in (initial_values or {}).items():
+        comp, _, var = name.partition(".")
+        ex.real_initial_value(slaves[comp], refs[comp][var], float(value))
+    observer = CosimObserver.create_last_value()
+    ex.add_observer(observer)
+    h = step_size
+    if h is None:
+        from .package import SSPPackage
+
+        with SSPPackage(ssp_path) as pkg:
+            h = pkg.step_size
+    n = max(1, int(round(stop_time / h)))
+    if signals is None:
+        signals = [f"{c}.{v}" for c in slaves for v in refs[c]]
+    by_comp: dict[str, list[str]] = {}
+    for s in signals:
+        comp, _, var = s.partition(".")
+        if comp not in refs or var not in refs[comp]:
+            raise FtlmError(f"libcosim: no variable {s}")
+        by_comp.setdefault(comp, []).append(var)
+    rows = np.empty((n, len(signals)))
+    times = np.empty(n)
+    order = [(c, v) for c, vs in by_comp.items() for v in vs]
+    col = {f"{c}.{v}": i for i, (c, v) in enumerate(order)}
+    for k in range(n):
+        if not ex.step(1):
+            raise FtlmError(f"libcosim: step {k} failed")
+        j = 0
+        for comp, vars_ in by_comp.items():
+            values = observer.last_real_values(slaves[comp], [refs[comp][v] for v in vars_])
+            rows[k, j:j + len(vars_)] = values
+            j += len(vars_)
+        times[k] = ex.status().current_time * 1e-9
+    return times, {s: rows[:, col[s]] for s in signals}
+
+
+def run_fmpy_ssp(ssp_path, stop_time: float, step_size: float, parameter_set: str | None = None,
+                 overrides: dict[str, float] | None = None):
+    """fmpy's own SSP simulator (``fmpy.ssp.simulation.simulate_ssp``).
+
+    fmpy ignores the SSD's ParameterBindings and DefaultExperiment: the step size and stop
+    time must be passed, and parameters go in as ``parameter_set`` {"component.variable": value}.
+    We pass the SSD-bound set (and ``parameter_set`` / ``overrides`` on top) resolved by our
+    reader, so fmpy runs with the same values as ``ftlm run``.
+    """
+    from fmpy.ssp.simulation import simulate_ssp
+
+    from .package import SSPPackage
+
+    with SSPPackage(ssp_path) as pkg:
+        values = {f"{c}.{v}": p.value for (c, v), p in pkg.parameter_values.items()}
+        for (c, v), p in pkg.parameter_set_values(parameter_set).items():
+            values[f"{c}.{v}"] = p.value
+    values.update(overrides or {})
+    result = simulate_ssp(str(ssp_path), stop_time=stop_time, step_size=step_size,
+                          parameter_set=_FmpyParameterSet(values))
+    names = result.dtype.names
+    # fmpy labels each row with the step's start time but records the values after the step
+    return np.asarray(result[names[0]]) + step_size, {n: np.asarray(result[n]) for n in names[1:]}
+
+
+class _FmpyParameter:
+    __slots__ = ("name", "value", "type", "unit")
+
+    def __init__(self, name, value):
+        self.name, self.value = name, value
+        self.type = "Boolean" if isinstance(value, bool) else "Integer" if isinstance(value, int) else "Real"
+        self.unit = None
+
+
+class _FmpyParameterSet:
+    """What simulate_ssp's parameter_set needs: ``.parameters`` with ``.name``/``.value``,
+    names ``component.variable`` (like fmpy.ssp.ssd.read_ssv of one of our .ssv files)."""
+
+    def __init__(self, values: dict):
+        self.parameters = [_FmpyParameter(n, v) for n, v in sorted(values.items())]

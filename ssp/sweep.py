@@ -1,0 +1,721 @@
+"""Batch runs: ``ftlm sweep`` (parameter grids and Monte Carlo over SSPs).
+
+* **Spec and runs**: :mod:`ssp.sweep_spec` (TOML, validation, seeded draws, run ids).
+* **Workers**: :func:`execute` runs one run in a worker process with a
+  worker-local cache of :class:`ssp.master.Simulation` (one per SSP per worker
+  thread: FMUs extracted and instantiated once, ``fmi2Reset`` between runs;
+  rebuilt after a failed run so no state leaks into the next one).
+* **Local** (default): ``--workers N`` slots, each a
+  ``concurrent.futures.ProcessPoolExecutor(max_workers=1)``; a run that
+  exceeds ``--timeout`` has its worker process killed (SIGKILL) and the slot
+  replaced by a fresh executor; the other slots go on.
+* **Dask** (``--scheduler ADDRESS``): ``dask.distributed.Client(address)``;
+  the SSP bytes are broadcast to the workers (no shared file system needed),
+  each Dask worker keeps its Simulations across tasks (same cache); a timed
+  out task is cancelled and its worker restarted (``Client.restart_workers``).
+* **Results**: ``<output>/runs.csv`` appended as runs finish (one row per run),
+  ``runs.parquet`` rewritten atomically from the rows at checkpoints and at
+  the end, ``summary.md`` and ``boxplots.png`` at the end.  A run id already
+  in ``runs.csv`` is skipped (``--retry-failed``: re-run failed/timeout ones).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import signal
+import sys
+import tempfile
+import threading
+import time
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from concurrent.futures import wait as futures_wait
+from pathlib import Path
+
+import numpy as np
+
+from .errors import FtlmError
+from .sweep_spec import RunSpec, SweepSpec, expand_runs, load_spec, validate_names
+
+__all__ = ["execute", "run_sweep", "SweepReport", "SIGNALS", "summary_table",
+           "read_rows", "write_boxplots"]
+
+SIGNALS = ["plant.theta1", "plant.theta2", "plant.alpha1", "plant.alpha2",
+           "reference.theta1_ref", "reference.theta2_ref", "reference.dtheta1_ref", "reference.dtheta2_ref",
+           "controller.tau1", "controller.tau2"]
+
+
+def _metric_keys():
+    from ftlm_analysis.metrics import KEYS
+    return KEYS
+
+
+def _metric_columns():
+    return [f"{k}_{j}" for k in _metric_keys() for j in (1, 2)]
+
+
+STATUSES = ("ok", "failed", "timeout")
+
+
+# =========================================================================================
+# worker side
+# =========================================================================================
+_LOCAL = threading.local()
+_QUIET_FMU_LOG = False   # set in local pool workers: FMU log lines are captured, not echoed
+
+
+def _init_local_worker():
+    global _QUIET_FMU_LOG
+    _QUIET_FMU_LOG = True
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is handled by the parent
+
+
+def _sims() -> dict:
+    if not hasattr(_LOCAL, "sims"):
+        _LOCAL.sims = {}
+    return _LOCAL.sims
+
+
+def _ssp_file(source) -> str:
+    """A local path for ``source``: a path, or (name, digest, bytes) written once per process."""
+    if isinstance(source, (str, os.PathLike)):
+        return str(source)
+    name, digest, blob = source
+    folder = Path(tempfile.gettempdir()) / f"ftlm-sweep-{os.getpid()}"
+    folder.mkdir(exist_ok=True)
+    path = folder / f"{digest[:16]}-{name}"
+    if not path.is_file():
+        tmp = path.with_suffix(".tmp")
+        tmp.write_bytes(blob)
+        os.replace(tmp, path)
+    return str(path)
+
+
+def _simulation(key, source):
+    from .master import Simulation
+
+    sims = _sims()
+    if key not in sims:
+        sims[key] = Simulation(_ssp_file(source), signals=SIGNALS)
+    return sims[key]
+
+
+def _drop_simulation(key):
+    sim = _sims().pop(key, None)
+    if sim is not None:
+        try:
+            sim.close()
+        except Exception:
+            pass
+
+
+def _fmu_logs():
+    """Every FMU log of this thread's Simulations.
+
+    fmpy's logger proxy keeps one logger per process, so an FMU's messages land
+    in the log of the most recently instantiated component, whichever
+    Simulation it belongs to (seen with two SSPs in one worker).  Before a run
+    all logs are cleared (a stale error would fail the next, innocent run at
+    initialization) and a failed run's reason is collected from all of them.
+    """
+    for sim in _sims().values():
+        for comp in getattr(sim, "_comps", []):
+            log = getattr(comp, "log", None)
+            if log is not None and hasattr(log, "errors"):
+                yield log
+
+
+def _clear_fmu_logs():
+    for log in _fmu_logs():
+        log.errors.clear()
+
+
+def _fmu_log_reason() -> str:
+    for log in _fmu_logs():
+        if log.errors:
+            return log.errors[-1]
+    return ""
+
+
+def warm(sources: dict) -> int:
+    """Instantiate every SSP of the sweep in this worker; returns the worker's pid."""
+    for key, source in sources.items():
+        _simulation(key, source)
+    return os.getpid()
+
+
+def execute(task: dict, source) -> dict:
+    """One run in this worker: never raises; returns the row's result fields."""
+    from ftlm_analysis.metrics import run_metrics
+
+    key = task["ssp_key"]
+    wall0 = time.perf_counter()
+    out = {"run_id": task["run_id"], "status": "failed", "error": "", "worker": f"{os.uname().nodename}:{os.getpid()}"}
+    saved_stderr = sys.stderr
+    captured = io.StringIO() if _QUIET_FMU_LOG else None
+    try:
+        if captured is not None:
+            sys.stderr = captured
+        sim = _simulation(key, source)
+        _clear_fmu_logs()
+        result = sim.run(stop_time=task["stop_time"], step_size=task["step_size"],
+                         parameter_set=task["parameter_set"], overrides=task["overrides"], output=None)
+        data = result.data
+        cols = {c: i for i, c in enumerate(result.columns)}
+        bad = ~np.isfinite(data)
+        if bad.any():
+            r, c = np.argwhere(bad)[0]
+            raise FtlmError(f"diverged: {result.columns[c]} is {data[r, c]} at t = {data[r, 0]:.6g} s")
+
+        def pair(a, b):
+            return np.vstack([data[:, cols[a]], data[:, cols[b]]])
+
+        applied = result.parameters
+        k_b = [applied.get(f"controller.k_b_{j}", task["k_b"][j - 1]) for j in (1, 2)]
+        m = run_metrics(time=data[:, 0], theta=pair("plant.theta1", "plant.theta2"),
+                        theta_ref=pair("reference.theta1_ref", "reference.theta2_ref"),
+                        dtheta_ref=pair("reference.dtheta1_ref", "reference.dtheta2_ref"),
+                        alpha=pair("plant.alpha1", "plant.alpha2"), tau=pair("controller.tau1", "controller.tau2"),
+                        k_b=[float(v) if v is not None else math.nan for v in k_b],
+                        tracking_band_deg=task["band_deg"])
+        for k, (v1, v2) in m.items():
+            out[f"{k}_1"], out[f"{k}_2"] = float(v1), float(v2)
+        out["status"] = "ok"
+    except FtlmError as e:
+        out["error"] = str(e)
+        reason = _fmu_log_reason()
+        if reason and reason not in out["error"]:
+            out["error"] += f" (FMU log: {' '.join(reason.split())})"
+        _drop_simulation(key)   # a failed run may leave the FMUs in an error state
+    except Exception as e:      # noqa: BLE001 - a run must never take the sweep down
+        out["error"] = " ".join(f"{type(e).__name__}: {e}".split())
+        _drop_simulation(key)
+    finally:
+        sys.stderr = saved_stderr
+    out["wall_time_s"] = time.perf_counter() - wall0
+    return out
+
+
+# =========================================================================================
+# results on disk
+# =========================================================================================
+def _fmt(v) -> str:
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def _parse(text: str):
+    if text == "":
+        return None
+    if text in ("True", "False"):
+        return text == "True"
+    try:
+        return int(text)
+    except ValueError:
+        pass
+    try:
+        return float(text)
+    except ValueError:
+        return text
+
+
+class ResultStore:
+    """``runs.csv`` (append per finished run), ``runs.parquet`` (atomic rewrites)."""
+
+    def __init__(self, folder: Path, columns: list[str], float_columns: set[str]):
+        self.folder = Path(folder)
+        self.folder.mkdir(parents=True, exist_ok=True)
+        self.csv = self.folder / "runs.csv"
+        self.parquet = self.folder / "runs.parquet"
+        self.columns = columns
+        self.float_columns = float_columns
+        self.rows: dict[str, dict] = {}   # run_id -> row (last one wins)
+        if self.csv.is_file() and self.csv.stat().st_size:
+            with open(self.csv, newline="") as f:
+                reader = csv.reader(f)
+                header = next(reader, [])
+                if header != columns:
+                    raise FtlmError(f"{self.csv}: its columns differ from this sweep's (another spec wrote "
+                                    "this folder): choose another [output] path or remove the folder")
+                for line in reader:
+                    if len(line) != len(columns):
+                        continue   # a line cut short by a crash
+                    row = {c: _parse(t) for c, t in zip(columns, line)}
+                    self.rows[row["run_id"]] = row
+            self._f = open(self.csv, "a", newline="")
+        else:
+            self._f = open(self.csv, "w", newline="")
+            csv.writer(self._f).writerow(columns)
+            self._f.flush()
+        self._writer = csv.writer(self._f)
+
+    def add(self, row: dict):
+        self.rows[row["run_id"]] = row
+        self._writer.writerow([_fmt(row.get(c)) for c in self.columns])
+        self._f.flush()
+
+    def close(self):
+        self._f.close()
+
+    def ordered(self, order: dict[str, int] | None = None) -> list[dict]:
+        rows = list(self.rows.values())
+        if order:
+            rows.sort(key=lambda r: (order.get(r["run_id"], len(order)), r["run_id"]))
+        return rows
+
+    def rewrite_csv(self, order):
+        """Deduplicated, in spec order (atomic), then keep appending to it."""
+        self._f.close()
+        tmp = self.csv.with_name("runs.csv.tmp")
+        with open(tmp, "w", newline="") as f:
+            w = csv.writer(f)
+            w.writerow(self.columns)
+            for row in self.ordered(order):
+                w.writerow([_fmt(row.get(c)) for c in self.columns])
+        os.replace(tmp, self.csv)
+        self._f = open(self.csv, "a", newline="")
+        self._writer = csv.writer(self._f)
+
+    def write_parquet(self, order=None):
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        rows = self.ordered(order)
+        arrays = {}
+        for c in self.columns:
+            values = [r.get(c) for r in rows]
+            if c in self.float_columns:
+                arrays[c] = pa.array([math.nan if v is None else float(v) for v in values], pa.float64())
+            else:
+                kinds = {type(v) for v in values if v is not None}
+                if kinds <= {int}:
+                    arrays[c] = pa.array(values, pa.int64())
+                elif kinds <= {int, float}:
+                    arrays[c] = pa.array([None if v is None else float(v) for v in values], pa.float64())
+                elif kinds <= {bool}:
+                    arrays[c] = pa.array(values, pa.bool_())
+                else:
+                    arrays[c] = pa.array([None if v is None else str(v) for v in values], pa.string())
+        table = pa.table(arrays)
+        tmp = self.parquet.with_name("runs.parquet.tmp")
+        pq.write_table(table, tmp)
+        os.replace(tmp, self.parquet)
+
+
+def read_rows(folder) -> list[dict]:
+    """The rows of a sweep folder's runs.csv (typed)."""
+    path = Path(folder) / "runs.csv"
+    with open(path, newline="") as f:
+        reader = csv.reader(f)
+        header = next(reader)
+        return [{c: _parse(t) for c, t in zip(header, line)} for line in reader if len(line) == len(header)]
+
+
+# =========================================================================================
+# executors
+# =========================================================================================
+class _Slot:
+    """One local worker: a single-process ProcessPoolExecutor that can be killed and replaced."""
+
+    def __init__(self, ctx, sources):
+        self.ex = ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_local_worker)
+        self.warm = self.ex.submit(warm, sources)
+        self.future = None
+        self.run = None
+        self.started = 0.0
+
+    @property
+    def ready(self):
+        return self.future is None and self.warm.done()
+
+    @property
+    def pid(self):
+        try:
+            return self.warm.result(timeout=0) if self.warm.done() else None
+        except Exception:
+            return None
+
+    def kill(self):
+        pid = self.pid
+        procs = list(getattr(self.ex, "_processes", {}) or {})   # pids; fallback when warm-up hung
+        for p in {pid, *procs} - {None}:
+            try:
+                os.kill(p, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        self.ex.shutdown(wait=False, cancel_futures=True)
+
+
+class LocalBackend:
+    name = "local"
+
+    def __init__(self, workers: int, sources: dict):
+        import multiprocessing as mp
+
+        # spawn: a clean interpreter per worker (no inherited FMU or thread state)
+        self.ctx = mp.get_context("spawn")
+        self.sources = sources
+        self.slots = [_Slot(self.ctx, sources) for _ in range(workers)]
+        self.capacity = workers
+
+    def start(self):
+        for s in self.slots:   # surface a warm-up error (e.g. an SSP that does not instantiate)
+            try:
+                s.warm.result()
+            except Exception as e:
+                raise FtlmError(f"worker start-up failed: {' '.join(str(e).split())}") from None
+
+    def loop(self, tasks: deque, timeout, on_done):
+        while tasks or any(s.future is not None for s in self.slots):
+            for s in self.slots:
+                if s.ready and tasks:
+                    run, task = tasks.popleft()
+                    s.run, s.started = run, time.monotonic()
+                    s.future = s.ex.submit(execute, task, self.sources[task["ssp_key"]])
+            busy = [s for s in self.slots if s.future is not None]
+            if not busy:
+                futures_wait([s.warm for s in self.slots], timeout=0.5, return_when=FIRST_COMPLETED)
+                continue
+            wait_for = 1.0
+            if timeout:
+                wait_for = max(0.01, min(wait_for, min(s.started + timeout - time.monotonic() for s in busy)))
+            futures_wait([s.future for s in busy], timeout=wait_for, return_when=FIRST_COMPLETED)
+            now = time.monotonic()
+            for i, s in enumerate(self.slots):
+                if s.future is None:
+                    continue
+                if s.future.done():
+                    run = s.run
+                    try:
+                        result = s.future.result()
+                    except Exception as e:   # the worker process died (crash, kill from outside)
+                        result = {"run_id": run.run_id, "status": "failed",
+                                  "error": " ".join(f"worker process died: {type(e).__name__}: {e}".split()),
+                                  "wall_time_s": now - s.started}
+                        self._replace(i)
+                    s.future = None
+                    on_done(run, result)
+                elif timeout and now - s.started > timeout:
+                    run = s.run
+                    self._replace(i)
+                    on_done(run, {"run_id": run.run_id, "status": "timeout",
+                                  "error": f"no result after {timeout:g} s: worker process killed and replaced",
+                                  "wall_time_s": now - s.started})
+
+    def _replace(self, i):
+        self.slots[i].kill()
+        self.slots[i] = _Slot(self.ctx, self.sources)
+
+    def close(self):
+        for s in self.slots:
+            if s.future is not None and not s.future.done():
+                s.kill()
+            else:
+                s.ex.shutdown(wait=True, cancel_futures=True)
+
+
+class DaskBackend:
+    name = "dask"
+
+    def __init__(self, scheduler, sources: dict):
+        from distributed import Client
+
+        self.client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
+        self._own = self.client is not scheduler
+        self.sources = {}
+        for key, path in sources.items():
+            blob = Path(path).read_bytes()
+            import hashlib
+            payload = (Path(path).name, hashlib.sha256(blob).hexdigest(), blob)
+            self.sources[key] = self.client.scatter(payload, broadcast=True, hash=False)
+        self.capacity = max(1, sum(self.client.nthreads().values()))
+
+    def start(self):
+        pass
+
+    def loop(self, tasks: deque, timeout, on_done):
+        from distributed import wait as dask_wait
+
+        running = {}   # future -> (run, started)
+        while tasks or running:
+            while tasks and len(running) < self.capacity:
+                run, task = tasks.popleft()
+                f = self.client.submit(execute, task, self.sources[task["ssp_key"]], pure=False)
+                running[f] = (run, time.monotonic())
+            wait_for = 1.0
+            if timeout:
+                wait_for = max(0.05, min(wait_for, min(st + timeout - time.monotonic() for _, st in running.values())))
+            try:
+                dask_wait(list(running), timeout=wait_for, return_when="FIRST_COMPLETED")
+            except Exception:   # distributed raises TimeoutError when nothing finished
+                pass
+            now = time.monotonic()
+            for f in list(running):
+                run, started = running[f]
+                if f.done():
+                    del running[f]
+                    try:
+                        result = f.result()
+                    except Exception as e:
+                        result = {"run_id": run.run_id, "status": "failed",
+                                  "error": " ".join(f"dask task failed: {type(e).__name__}: {e}".split()),
+                                  "wall_time_s": now - started}
+                    on_done(run, result)
+                elif timeout and now - started > timeout:
+                    del running[f]
+                    where = [w for w, keys in self.client.processing().items() if f.key in keys]
+                    f.cancel()
+                    if where:
+                        try:
+                            self.client.restart_workers(where, raise_for_error=False)
+                        except Exception:
+                            pass
+                    on_done(run, {"run_id": run.run_id, "status": "timeout",
+                                  "error": f"no result after {timeout:g} s: task cancelled, worker restarted",
+                                  "wall_time_s": now - started})
+
+    def close(self):
+        if self._own:
+            self.client.close()
+
+
+# =========================================================================================
+# the sweep
+# =========================================================================================
+class SweepReport:
+    def __init__(self, folder, total, skipped, counts, wall, rows, summary_path, plot_path):
+        self.folder, self.total, self.skipped, self.counts = folder, total, skipped, counts
+        self.wall, self.rows, self.summary_path, self.plot_path = wall, rows, summary_path, plot_path
+
+    def __str__(self):
+        c = self.counts
+        return (f"{self.total} runs ({self.skipped} already done, {c['ok']} ok, {c['failed']} failed, "
+                f"{c['timeout']} timeout this time) in {self.wall:.1f} s -> {self.folder}")
+
+
+class _Progress:
+    def __init__(self, total, quiet):
+        self.total, self.quiet = total, quiet
+        self.done = 0
+        self.counts = {s: 0 for s in STATUSES}
+        self.t0 = time.monotonic()
+        self.last = 0.0
+        self.tty = sys.stderr.isatty()
+
+    def update(self, status, force=False):
+        if status:
+            self.done += 1
+            self.counts[status] = self.counts.get(status, 0) + 1
+        if self.quiet:
+            return
+        now = time.monotonic()
+        if not force and not self.tty and now - self.last < 5.0 and self.done < self.total:
+            return
+        self.last = now
+        el = now - self.t0
+        rate = self.done / el * 60 if el > 0 else 0.0
+        eta = (self.total - self.done) / (self.done / el) if self.done else math.nan
+        width = 24
+        fill = int(width * self.done / self.total) if self.total else width
+        line = (f"ftlm sweep: [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} "
+                f"(ok {self.counts['ok']}, failed {self.counts['failed']}, timeout {self.counts['timeout']}) "
+                f"{rate:.1f} runs/min" + (f", ETA {eta:.0f} s" if math.isfinite(eta) else ""))
+        sys.stderr.write(("\r" + line) if self.tty else (line + "\n"))
+        sys.stderr.flush()
+
+    def finish(self):
+        if not self.quiet and self.tty:
+            sys.stderr.write("\n")
+
+
+def _k_b_fallback(spec: SweepSpec, overrides: dict) -> list:
+    from .parameter_sets import PARAMETER_SETS
+
+    base = PARAMETER_SETS.get(spec.parameter_set or "", {})
+    return [overrides.get(f"controller.k_b_{j}", base.get(f"controller.k_b_{j}")) for j in (1, 2)]
+
+
+def columns_for(spec: SweepSpec) -> tuple[list[str], set[str]]:
+    metric = _metric_columns()
+    cols = (["run_id", "index", "controller", "ssp", "grid_index", "sample"] + list(spec.label_keys)
+            + spec.swept_keys + ["status", "error", "wall_time_s", "worker"] + metric)
+    return cols, set(metric) | {"wall_time_s"}
+
+
+def run_sweep(spec: SweepSpec, runs: list[RunSpec] | None = None, *, workers: int | None = None,
+              scheduler=None, timeout: float | None = None, retry_failed: bool = False,
+              quiet: bool = False, checkpoint_s: float = 30.0, extra_keys=()) -> SweepReport:
+    validate_names(spec, extra_keys=extra_keys, warn=not quiet)
+    if runs is None:
+        runs = expand_runs(spec)
+    timeout = timeout if timeout is not None else spec.timeout
+    if timeout is not None and not timeout > 0:
+        raise FtlmError(f"--timeout {timeout!r}: must be > 0 seconds")
+    columns, float_cols = columns_for(spec)
+    store = ResultStore(spec.output, columns, float_cols)
+    order = {r.run_id: r.index for r in runs}
+    if len(order) != len(runs):
+        raise FtlmError(f"{spec.source}: two runs have the same parameters (a repeated grid value?)")
+    done_ids = {rid for rid, row in store.rows.items()
+                if rid in order and (row.get("status") == "ok" or not retry_failed)}
+    todo = [r for r in runs if r.run_id not in done_ids]
+    sources = {r.ssp.name: str(r.ssp) for r in runs}
+    tasks = deque()
+    for r in todo:
+        tasks.append((r, {"run_id": r.run_id, "ssp_key": r.ssp.name, "stop_time": spec.stop_time,
+                          "step_size": spec.step_size, "parameter_set": spec.parameter_set,
+                          "overrides": r.overrides, "k_b": _k_b_fallback(spec, r.overrides),
+                          "band_deg": spec.band_deg}))
+    progress = _Progress(len(todo), quiet)
+    if not quiet:
+        where = f"Dask scheduler {scheduler}" if scheduler is not None else \
+            f"{workers or os.cpu_count()} local worker process(es)"
+        sys.stderr.write(f"ftlm sweep: {len(runs)} runs, {len(done_ids)} already in {store.csv}, "
+                         f"{len(todo)} to run on {where}\n")
+    last_checkpoint = [time.monotonic()]
+
+    def on_done(run: RunSpec, result: dict):
+        row = {"run_id": run.run_id, "index": run.index, "controller": run.controller, "ssp": str(run.ssp),
+               "grid_index": run.grid_index, "sample": run.sample, **run.labels, **run.values}
+        row.update(result)
+        store.add(row)
+        progress.update(row["status"])
+        if time.monotonic() - last_checkpoint[0] > checkpoint_s:
+            store.write_parquet(order)
+            last_checkpoint[0] = time.monotonic()
+
+    wall0 = time.perf_counter()
+    startup = 0.0
+    backend = None
+    try:
+        if todo:
+            backend = (DaskBackend(scheduler, sources) if scheduler is not None
+                       else LocalBackend(max(1, workers or os.cpu_count() or 1), sources))
+            backend.start()
+            startup = time.perf_counter() - wall0
+            backend.loop(tasks, timeout, on_done)
+    finally:
+        progress.finish()
+        if backend is not None:
+            backend.close()
+        store.rewrite_csv(order)
+        store.write_parquet(order)
+        store.close()
+    wall = time.perf_counter() - wall0
+    rows = [row for row in store.ordered(order) if row["run_id"] in order]
+    summary = spec.output / "summary.md"
+    _write_atomic(summary, summary_table(rows, title=spec.source))
+    plot = write_boxplots(rows, spec.output / "boxplots.png", title=spec.source)
+    report = SweepReport(spec.output, len(runs), len(done_ids), progress.counts, wall, rows, summary, plot)
+    report.startup = startup   # worker start-up (spawn, imports, FMU instantiation) before the first run
+    return report
+
+
+def _write_atomic(path: Path, text: str):
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+# =========================================================================================
+# summary
+# =========================================================================================
+PERCENTILES = (5, 25, 50, 75, 95)
+
+
+def _stats(values) -> dict:
+    v = np.array([x for x in values if isinstance(x, (int, float)) and x is not None and math.isfinite(x)], float)
+    if v.size == 0:
+        return {"count": 0}
+    d = {"count": int(v.size), "mean": float(v.mean()), "std": float(v.std(ddof=1)) if v.size > 1 else math.nan,
+         "min": float(v.min()), "max": float(v.max())}
+    for p in PERCENTILES:
+        d[f"p{p}"] = float(np.percentile(v, p))
+    return d
+
+
+def _f(x) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "n/a"
+    return f"{x:.4g}"
+
+
+def summary_table(rows: list[dict], title: str = "sweep") -> str:
+    """Markdown: per controller, the distribution of every metric over its ok runs."""
+    controllers = sorted({r["controller"] for r in rows})
+    heads = ["count", "mean", "std", "min"] + [f"p{p}" for p in PERCENTILES] + ["max"]
+    lines = [f"# Sweep summary: {title}", "",
+             f"{len(rows)} runs. Statistics over the runs with status ok (finite values only); "
+             "metric definitions: `ftlm_analysis/metrics.py`, suffix _1/_2 = joint/link 1/2.", ""]
+    for c in controllers:
+        mine = [r for r in rows if r["controller"] == c]
+        counts = {s: sum(1 for r in mine if r["status"] == s) for s in STATUSES}
+        lines += [f"## {c}", "",
+                  f"runs: {len(mine)} (ok {counts['ok']}, failed {counts['failed']}, timeout {counts['timeout']})", ""]
+        ok = [r for r in mine if r["status"] == "ok"]
+        lines.append("| metric | " + " | ".join(heads) + " |")
+        lines.append("|---|" + "---|" * len(heads))
+        for col in _metric_columns() + ["wall_time_s"]:
+            s = _stats([r.get(col) for r in (ok if col != "wall_time_s" else mine)])
+            lines.append(f"| {col} | " + " | ".join(str(s["count"]) if h == "count" else _f(s.get(h))
+                                                      for h in heads) + " |")
+        failed = [r for r in mine if r["status"] != "ok"]
+        if failed:
+            lines += ["", "Not ok:", ""]
+            for r in failed[:20]:
+                lines.append(f"* `{r['run_id']}` ({r['status']}): {r.get('error') or ''}")
+            if len(failed) > 20:
+                lines.append(f"* ... {len(failed) - 20} more in runs.csv")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def write_boxplots(rows: list[dict], path: Path, title: str = "sweep") -> Path | None:
+    """One box plot per metric: a box per controller and joint (ok runs)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return None
+    keys = _metric_keys()
+    controllers = sorted({r["controller"] for r in ok})
+    ncols = 4
+    nrows = math.ceil(len(keys) / ncols)
+    fig = Figure(figsize=(4.2 * ncols, 3.2 * nrows))
+    FigureCanvasAgg(fig)
+    for i, k in enumerate(keys):
+        ax = fig.add_subplot(nrows, ncols, i + 1)
+        data, labels = [], []
+        for c in controllers:
+            for j in (1, 2):
+                v = [r[f"{k}_{j}"] for r in ok if r["controller"] == c and isinstance(r.get(f"{k}_{j}"), float)
+                     and math.isfinite(r[f"{k}_{j}"])]
+                data.append(v if v else [math.nan])
+                labels.append(f"{c}\n{j}")
+        ax.boxplot(data, tick_labels=labels) if _has_tick_labels() else ax.boxplot(data, labels=labels)
+        ax.set_title(k, fontsize=9)
+        ax.tick_params(labelsize=7)
+    fig.suptitle(f"{title}: {len(ok)} ok runs (box per controller / joint)")
+    fig.tight_layout()
+    path = Path(path)
+    tmp = path.with_name(path.stem + ".tmp.png")
+    fig.savefig(tmp, dpi=90)
+    os.replace(tmp, path)
+    return path
+
+
+def _has_tick_labels():
+    import matplotlib
+    major, minor = (int(x) for x in matplotlib.__version__.split(".")[:2])
+    return (major, minor) >= (3, 9)
+
+
+def sweep_from_file(path, **kwargs) -> SweepReport:
+    return run_sweep(load_spec(path), **kwargs)

@@ -1,0 +1,98 @@
+"""Arguments and handler of ``ftlm sweep`` (registered by ssp/cli.py)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import FtlmError
+
+
+def _positive_int(text):
+    import argparse
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
+    return v
+
+
+def _positive_float(text):
+    import argparse
+
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not v > 0:
+        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
+    return v
+
+
+def add_arguments(p) -> None:
+    p.add_argument("spec", nargs="?", type=Path, help="sweep spec (TOML; see docs/batch.md)")
+    p.add_argument("--preset", choices=["settling"],
+                   help="settling: settling time vs initial tracking error, fixed-time vs PSF, against T_max")
+    p.add_argument("--workers", type=_positive_int, default=None,
+                   help=f"local worker processes (default: the number of cores, {os.cpu_count()})")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
+    p.add_argument("--timeout", type=_positive_float, default=None,
+                   help="seconds per run; a run over it is recorded as timeout and its worker killed and replaced")
+    p.add_argument("--retry-failed", action="store_true", help="re-run the runs recorded as failed or timeout")
+    p.add_argument("--output", type=Path, default=None, help="results folder (overrides the spec's [output] path)")
+    p.add_argument("--quiet", action="store_true")
+    g = p.add_argument_group("settling preset")
+    g.add_argument("--points", type=_positive_int, default=10, help="initial errors from 5 %% to 95 %% of k_b (default 10)")
+    g.add_argument("--stop-time", type=_positive_float, default=10.0, help="seconds per run (default 10)")
+    g.add_argument("--step-size", type=_positive_float, default=1e-3)
+    g.add_argument("--band-deg", type=_positive_float, default=0.5, help="settling band (default 0.5 deg)")
+    g.add_argument("--parameters", default="paper-simulation", help="parameter set (default paper-simulation)")
+    g.add_argument("--build-dir", type=Path, default=Path("build"), help="where FTLM.ssp and FTLM_PSF.ssp are "
+                   "(built there if missing)")
+
+
+def run(args) -> int:
+    from .sweep import run_sweep
+    from .sweep_spec import load_spec
+
+    def say(text):
+        if not args.quiet:
+            print(f"ftlm sweep: {text}", flush=True)
+
+    if args.preset and args.spec:
+        raise FtlmError("sweep: give a SPEC file or --preset, not both")
+    if not args.preset and not args.spec:
+        raise FtlmError("sweep: give a SPEC file (TOML) or --preset settling")
+    common = dict(workers=args.workers, scheduler=args.scheduler, timeout=args.timeout,
+                  retry_failed=args.retry_failed, quiet=args.quiet)
+    if args.preset == "settling":
+        from .sweep_settling import settling_runs, settling_spec, write_settling_outputs
+
+        ssps = [args.build_dir / "FTLM.ssp", args.build_dir / "FTLM_PSF.ssp"]
+        if not all(p.is_file() for p in ssps):
+            from .build import build_all
+
+            say(f"building FMUs and SSPs into {args.build_dir}")
+            build_all(args.build_dir)
+        spec = settling_spec(args.build_dir, args.output or Path("results/sweep-settling"), args.parameters,
+                             args.stop_time, args.step_size, args.band_deg)
+        runs = settling_runs(spec, args.points)
+        report = run_sweep(spec, runs, extra_keys=("plant.theta1_0", "plant.theta2_0"), **common)
+        say(str(report))
+        out = write_settling_outputs(report.rows, spec, args.points)
+        say(f"verdict: {out['verdict']}")
+        for line in out["lines"]:
+            say(f"  {line}")
+        say(f"wrote {out['figure']}, {out['report']}, {report.summary_path}")
+        return 0
+    spec = load_spec(args.spec)
+    if args.output is not None:
+        spec.output = args.output
+    report = run_sweep(spec, **common)
+    say(str(report))
+    say(f"wrote {spec.output / 'runs.csv'}, runs.parquet, {report.summary_path.name}"
+        + (f", {report.plot_path.name}" if report.plot_path else ""))
+    return 0

@@ -1,0 +1,140 @@
+"""ftlm run --replace/--map/--save: the native plant and a rigid arm in the plant's place,
+and the one-line mismatch report."""
+from __future__ import annotations
+
+import shutil
+import zipfile
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+from ssp.cli import main
+from ssp.errors import FtlmError
+from ssp.interop import RIGID_ARM_MAP
+from ssp.package import SSPPackage
+from ssp.replace import replace_component
+from test_interop_support import product  # noqa: F401
+
+RIGID_ARGS = [a for k, v in RIGID_ARM_MAP.items() for a in ("--map", f"{k}={v}")]
+
+
+def _run(argv, capsys):
+    code = main(argv)
+    return code, capsys.readouterr()
+
+
+def test_native_plant_swap_from_cli_equals_python_plant(product, tmp_path, capsys):
+    ours = tmp_path / "python.csv"
+    swapped = tmp_path / "native.csv"
+    saved = tmp_path / "FTLM_native.ssp"
+    code, _ = _run(["run", str(product["FTLM"]), "--stop-time", "0.3", "--output", str(ours), "--quiet"], capsys)
+    assert code == 0
+    code, out = _run(["run", str(product["FTLM"]), "--replace", f"plant={product['FTLMPlantNative']}",
+                      "--save", str(saved), "--stop-time", "0.3", "--output", str(swapped), "--quiet"], capsys)
+    assert code == 0, out.err
+    a, b = read_csv(str(ours)), read_csv(str(swapped))
+    # (the Python plant may record more outputs, e.g. optional sensor signals)
+    assert set(b.dtype.names) <= set(a.dtype.names) and len(a) == len(b) == 301
+    for name in b.dtype.names:
+        assert np.array_equal(a[name], b[name]), name   # bit-identical closed loop
+    with zipfile.ZipFile(saved) as zf:
+        names = set(zf.namelist())
+    assert "resources/FTLMPlantNative.fmu" in names and "resources/FTLMPlant.fmu" not in names
+    with SSPPackage(saved) as pkg:
+        assert pkg.components["plant"].source == "resources/FTLMPlantNative.fmu"
+        assert pkg.parameter_values[("plant", "b_r1")].value == 1.0
+
+
+def test_rigid_arm_swap_through_map(product, tmp_path, capsys):
+    out_csv = tmp_path / "rigid.csv"
+    saved = tmp_path / "FTLM_rigid.ssp"
+    code, out = _run(["run", str(product["FTLM_PSF"]), "--replace", f"plant={product['RigidArm2']}", *RIGID_ARGS,
+                      "--save", str(saved), "--stop-time", "1.0", "--output", str(out_csv), "--quiet",
+                      "--set", "plant.deadband_hi1=0.5"], capsys)
+    assert code == 0, out.err
+    r = read_csv(str(out_csv))
+    assert "plant.q1" in r.dtype.names and "plant.theta1" not in r.dtype.names
+    # the controller sees the rigid arm's angles and drives it towards the reference (15 deg)
+    assert np.array_equal(r["controller.theta1"], r["plant.q1"])
+    assert np.array_equal(r["plant.torque1"], r["controller.tau1"])
+    assert np.all(r["controller.alpha1"] == 0.0)   # unconnected: the controller's start value
+    assert 0.05 < r["plant.q1"][-1] < 0.35 and 0.03 < r["plant.q2"][-1] < 0.3
+    with SSPPackage(saved) as pkg:
+        pairs = {str(c) for c in pkg.connections}
+        assert "plant.q1 -> controller.theta1" in pairs and "controller.tau2 -> plant.torque2" in pairs
+        assert not any("alpha" in p for p in pairs)
+        assert pkg.parameter_values[("plant", "deadband_lo2")].value == -1.0
+        assert pkg.parameter_set_values("paper-experiment")[("plant", "deadband_hi2")].value == 1.0
+
+
+def test_rigid_arm_without_map_lists_every_mismatch_in_one_line(product, capsys):
+    code, out = _run(["run", str(product["FTLM"]), "--replace", f"plant={product['RigidArm2']}",
+                      "--stop-time", "0.01", "--quiet"], capsys)
+    assert code == 1
+    assert out.err.count("\n") == 1
+    line = out.err.strip()
+    assert line.startswith("ftlm: error: cannot replace plant with RigidArm2.fmu: missing output theta1; ")
+    for item in ("missing output dalpha2", "missing input tau1", "missing input tau2", "missing parameter b_r1",
+                 "missing parameter b_l2"):
+        assert item in line
+    assert line.count(";") == 13   # 8 outputs + 2 inputs + 4 parameters
+
+
+def _patched_native(product, tmp_path):
+    """FTLMPlantNative with tau2 in N and theta1 demoted to a local variable."""
+    src = product["FTLMPlantNative"]
+    dst = tmp_path / "Odd.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            if item.filename == "modelDescription.xml":
+                text = data.decode()
+                i = text.index('name="tau2"')
+                j = text.index('unit="N.m"', i)
+                text = text[:j] + 'unit="N"' + text[j + len('unit="N.m"'):]
+                i = text.index('name="theta1"')
+                j = text.index('causality="output"', i)
+                text = text[:j] + 'causality="local"' + text[j + len('causality="output"'):]
+                text = text.replace("<UnitDefinitions>", '<UnitDefinitions>\n    <Unit name="N">\n'
+                                    '      <BaseUnit kg="1" m="1" s="-2"/>\n    </Unit>')
+                data = text.encode()
+            zout.writestr(item, data)
+    return dst
+
+
+def test_unit_causality_and_map_mismatches(product, tmp_path):
+    odd = _patched_native(product, tmp_path)
+    with pytest.raises(FtlmError) as e:
+        replace_component(product["FTLM"], "plant", odd, {"nonsense": "x"}, tmp_path / "x.ssp")
+    msg = str(e.value)
+    assert msg.startswith("cannot replace plant with Odd.fmu: ")
+    assert "input tau2 has unit N but the connection carries N.m" in msg
+    assert "theta1 has causality local, expected output" in msg
+    assert "--map nonsense=...: component plant has no variable 'nonsense'" in msg
+    assert "\n" not in msg and not (tmp_path / "x.ssp").exists()
+
+
+def test_missing_fmu_and_unknown_component(product, tmp_path):
+    # one clear error each
+    with pytest.raises(FtlmError, match="file not found"):
+        replace_component(product["FTLM"], "plant", tmp_path / "none.fmu", {}, tmp_path / "y.ssp")
+    with pytest.raises(FtlmError, match="has no component 'arm'"):
+        replace_component(product["FTLM"], "arm", product["RigidArm2"], {}, tmp_path / "y.ssp")
+
+
+def test_map_and_save_need_replace(product, capsys):
+    code, out = _run(["run", str(product["FTLM"]), "--map", "a=b", "--stop-time", "0.01", "--quiet"], capsys)
+    assert code == 1 and "--map and --save need --replace" in out.err
+    code, out = _run(["run", str(product["FTLM"]), "--replace", "plant", "--quiet"], capsys)
+    assert code == 1 and "expected COMPONENT=PATH.fmu" in out.err
+
+
+def test_replaced_ssp_is_self_contained(product, tmp_path):
+    saved = replace_component(product["FTLM"], "plant", product["RigidArm2"], RIGID_ARM_MAP, tmp_path / "r.ssp")
+    moved = tmp_path / "elsewhere" / "r.ssp"
+    moved.parent.mkdir()
+    shutil.copy(saved, moved)
+    with SSPPackage(moved) as pkg:
+        assert pkg.components["plant"].source == "resources/RigidArm2.fmu"
+        assert {k.unit for k in pkg.components["plant"].connectors.values() if k.kind == "input"} == {"N.m"}
