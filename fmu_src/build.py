@@ -17,7 +17,7 @@ ROOT = HERE.parent
 # model name -> (slave script, what it needs at run time besides fmi_adapter.py),
 # paths relative to the repository root; all of it goes into resources/.
 MODELS = {
-    "FTLMPlant": ("plant_slave.py", ("ftlm_plant",)),
+    "FTLMPlant": ("plant_slave.py", ("ftlm_plant", "fmu_src/plant_io.py")),
     "FixedTimeController": ("fixed_time_slave.py", ("ftlm_controller", "fmu_src/controller_io.py")),
     "PSFController": ("psf_slave.py", ("ftlm_controller", "fmu_src/controller_io.py")),
     "Reference": ("reference_slave.py", ("ftlm_controller",)),

@@ -8,6 +8,7 @@ cannot drift apart.
 import dataclasses
 
 from fmi_adapter import AdapterSlave, Variable
+from plant_io import ACTUATOR_AND_TIP_OUTPUTS, STATE_OUTPUTS
 
 from ftlm_plant import Plant, PlantParameters, parameters_from_dict
 
@@ -26,25 +27,11 @@ def _parameter_rows():
 # then equal to the truth bit for bit) keep the plain names, so the controller's
 # connections see what a controller on the rig sees; the *_true outputs are the
 # plant's state, for metrics and plots.
-_MEASURED = (
-    ("theta1", "rad", "hub angle of motor 1"),
-    ("theta2", "rad", "hub angle of motor 2, relative to the tip of link 1"),
-    ("dtheta1", "rad/s", "hub angular velocity of motor 1"),
-    ("dtheta2", "rad/s", "hub angular velocity of motor 2 (relative)"),
-    ("alpha1", "rad", "deflection of link 1 with respect to hub 1"),
-    ("alpha2", "rad", "deflection of link 2 with respect to hub 2"),
-    ("dalpha1", "rad/s", "deflection rate of link 1"),
-    ("dalpha2", "rad/s", "deflection rate of link 2"),
-)
-# (name, unit, description) of the outputs, in the order they are written.
 _OUTPUTS = (
     *((name, unit, f"measured {text} (sensor models of ftlm_plant.sensors; = {name}_true when they are off)")
-      for name, unit, text in _MEASURED),
-    ("tau1_applied", "N.m", "joint 1 torque after saturation and deadzone (held over the last step)"),
-    ("tau2_applied", "N.m", "joint 2 torque after saturation and deadzone (held over the last step)"),
-    ("tip_x", "m", "x of the tip of link 2 in the base frame"),
-    ("tip_y", "m", "y of the tip of link 2 in the base frame"),
-    *((f"{name}_true", unit, f"true {text} (plant state)") for name, unit, text in _MEASURED),
+      for name, unit, text in STATE_OUTPUTS),
+    *ACTUATOR_AND_TIP_OUTPUTS,
+    *((f"{name}_true", unit, f"true {text} (plant state)") for name, unit, text in STATE_OUTPUTS),
 )
 
 

@@ -16,14 +16,12 @@ from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
 
-# SI base-unit exponents (FMI 2.0 section 2.2.2)
-UNITS = {
-    "1": {}, "s": {"s": 1}, "m": {"m": 1}, "kg": {"kg": 1}, "kg.m2": {"kg": 1, "m": 2},
-    "rad": {"rad": 1}, "rad/s": {"rad": 1, "s": -1},
-    "N.m": {"kg": 1, "m": 2, "s": -2}, "N.m/rad": {"kg": 1, "m": 2, "s": -2, "rad": -1},
-    "N.m.s/rad": {"kg": 1, "m": 2, "s": -1, "rad": -1},
-}
+# One table of units (SI base-unit exponents, FMI 2.0 section 2.2.2) and of the
+# plant's outputs for the pythonfmu and the native FMUs.
+from fmu_src.fmi_adapter import UNIT_DEFINITIONS as UNITS  # noqa: E402
+from fmu_src.plant_io import ACTUATOR_AND_TIP_OUTPUTS, STATE_OUTPUTS  # noqa: E402
 
 # PlantParameters fields the native plant implements (the default behaviour of
 # the Python plant: every field of ftlm_plant as of issue 6). Values, units and
@@ -35,26 +33,12 @@ PLANT_REAL_PARAMETERS = (
     "theta1_0", "alpha1_0", "theta2_0", "alpha2_0", "dtheta1_0", "dalpha1_0", "dtheta2_0", "dalpha2_0",
 )
 
-PLANT_OUTPUTS = (
-    ("theta1", "rad", "hub angle of motor 1"),
-    ("theta2", "rad", "hub angle of motor 2, relative to the tip of link 1"),
-    ("dtheta1", "rad/s", "hub angular velocity of motor 1"),
-    ("dtheta2", "rad/s", "hub angular velocity of motor 2 (relative)"),
-    ("alpha1", "rad", "deflection of link 1 with respect to hub 1"),
-    ("alpha2", "rad", "deflection of link 2 with respect to hub 2"),
-    ("dalpha1", "rad/s", "deflection rate of link 1"),
-    ("dalpha2", "rad/s", "deflection rate of link 2"),
-    ("tau1_applied", "N.m", "joint 1 torque after saturation and deadzone (held over the last step)"),
-    ("tau2_applied", "N.m", "joint 2 torque after saturation and deadzone (held over the last step)"),
-    ("tip_x", "m", "x of the tip of link 2 in the base frame"),
-    ("tip_y", "m", "y of the tip of link 2 in the base frame"),
-)
+PLANT_OUTPUTS = STATE_OUTPUTS + ACTUATOR_AND_TIP_OUTPUTS
 
 
 def plant_table():
     import dataclasses
 
-    sys.path.insert(0, str(HERE.parent))
     from ftlm_plant import PlantParameters
 
     fields = {f.name: f for f in dataclasses.fields(PlantParameters)}
