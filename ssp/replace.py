@@ -26,9 +26,7 @@ SSP 1.0 XSDs.
 """
 from __future__ import annotations
 
-import os
 import tempfile
-import zipfile
 from pathlib import Path
 
 from lxml import etree
@@ -37,11 +35,9 @@ from .errors import FtlmError
 from .package import SSPPackage
 from .schema import NS, parse_xml, validate
 from .units import base_unit
-from .writer import fmu_interface
+from .writer import fmu_interface, write_package
 
 __all__ = ["parse_mapping", "check_replacement", "replace_component"]
-
-_ZIP_DATE = (2020, 1, 1, 0, 0, 0)
 
 
 def parse_mapping(items) -> dict[str, str]:
@@ -295,30 +291,15 @@ def replace_component(ssp_path, component: str, fmu_path, mapping: dict[str, str
         still_used = {c.get("source") for c in comps.values()}
         out_path = Path(out_path) if out_path is not None else Path(
             tempfile.mkstemp(prefix=f"ftlm-replaced-{component}-", suffix=".ssp")[1])
-        out_path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent)
-        os.close(fd)
-        try:
-            with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-                def put(name, data):
-                    info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
-                    info.compress_type = zipfile.ZIP_DEFLATED
-                    info.external_attr = 0o644 << 16
-                    zf.writestr(info, data)
-                put("SystemStructure.ssd", ssd_bytes)
-                for m in members:
-                    if m == "SystemStructure.ssd":
-                        continue
-                    if m == old_source and old_source not in still_used:
-                        continue
-                    if m == new_source:
-                        continue
-                    put(m, rewritten.get(m) or (root_dir / m).read_bytes())
-                put(new_source, fmu_path.read_bytes())
-            os.replace(tmp, out_path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
+        package = {"SystemStructure.ssd": ssd_bytes}
+        for m in members:
+            if m == "SystemStructure.ssd" or m == new_source:
+                continue
+            if m == old_source and old_source not in still_used:
+                continue
+            package[m] = rewritten.get(m) or (root_dir / m).read_bytes()
+        package[new_source] = fmu_path.read_bytes()
+        write_package(out_path, package)
     # the result must open with our reader (connectors against the FMU, bindings resolved)
     with SSPPackage(out_path):
         pass

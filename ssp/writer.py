@@ -267,23 +267,31 @@ def build_ssp(system: SystemSpec, fmu_dir, out_path, parameter_sets: dict[str, d
     ssd = _to_bytes(ssd_tree(system, interfaces, default, component_values))
     validate(ssd, "ssd", f"{out_path.name}:SystemStructure.ssd")
 
+    members = {"SystemStructure.ssd": ssd}
+    for comp_name, fmu_name in system.components:
+        resource = interfaces[comp_name][2]
+        if resource not in members:
+            members[resource] = (fmu_dir / fmu_name).read_bytes()
+    members.update(ssv_files)
+    return write_package(out_path, members)
+
+
+def write_package(out_path: Path, members: dict[str, bytes]) -> Path:
+    """Write a zip of ``members`` (name -> bytes, in that order) atomically and
+    deterministically: fixed dates and permissions, so the same input gives
+    the same bytes; a temporary file renamed into place, so a failure never
+    leaves a half-written package."""
+    out_path = Path(out_path)
     out_path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=out_path.name + ".", suffix=".tmp", dir=out_path.parent)
     os.close(fd)
     try:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
-            def put(name, data):
+            for name, data in members.items():
                 info = zipfile.ZipInfo(name, date_time=_ZIP_DATE)
                 info.compress_type = zipfile.ZIP_DEFLATED
                 info.external_attr = 0o644 << 16
                 zf.writestr(info, data)
-            put("SystemStructure.ssd", ssd)
-            for comp_name, fmu_name in system.components:
-                resource = interfaces[comp_name][2]
-                if resource not in zf.namelist():
-                    put(resource, (fmu_dir / fmu_name).read_bytes())
-            for name, data in ssv_files.items():
-                put(name, data)
         os.replace(tmp, out_path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
