@@ -102,7 +102,13 @@ class SensorSnapshot(tuple):
 
 
 class Sensors:
-    """Measured state from the true state (order of ``Plant.state``)."""
+    """Measured state from the true state (order of ``Plant.state``).
+
+    Hot path (one :meth:`update` per plant step): the filter coefficients are
+    checked against dt once per update, not once per filter, and the four
+    filters, the quantisation and the noise are evaluated inline with the same
+    arithmetic as :meth:`VelocityFilter.step` and :func:`quantise` (same floats).
+    """
 
     def __init__(self, p: PlantParameters) -> None:
         self.enabled = realism_enabled(p)
@@ -110,6 +116,7 @@ class Sensors:
                       encoder_resolution(p.encoder_lines, p.gear_ratio2))
                      if p.encoder_lines > 0.0 else None)
         self._noise = (p.deflection_noise_std1, p.deflection_noise_std2)
+        self._noisy = p.deflection_noise_std1 > 0.0 or p.deflection_noise_std2 > 0.0
         self._seed = int(p.noise_seed)
         z = p.velocity_filter_damping
         self._enc_filter = (VelocityFilter(p.encoder_velocity_cutoff, z)
@@ -119,6 +126,8 @@ class Sensors:
         self._rng: Optional[np.random.Generator] = None
         self._filters = [(0.0, 0.0)] * 4      # (p, p') per measured position theta1, alpha1, theta2, alpha2
         self.measured: Tuple[float, ...] = (0.0,) * 8
+        self._dt = None                       # dt of the cached coefficients below
+        self._coefficients = (None, None)     # (Ad, Bd) of the encoder and deflection filters
 
     def reset(self, true_state) -> None:
         """Start: new RNG from the seed, filters at rest at the first measured positions."""
@@ -127,14 +136,63 @@ class Sensors:
         self._filters = [(x, 0.0) for x in positions]
         self.measured = self._assemble(true_state, positions, reset=True)
 
+    def _coefficients_for(self, dt: float):
+        # a master's dt = t_next - t varies in the last bits: re-discretise only for a real change
+        # (the same test as VelocityFilter.step, which does the discretisation and caches it)
+        out = []
+        cached = dt
+        for flt in (self._enc_filter, self._def_filter):
+            if flt is None:
+                out.append(None)
+                continue
+            if flt._dt is None or abs(dt - flt._dt) > 1e-9 * flt._dt:
+                flt._discretise(dt)
+            out.append((flt._ad, flt._bd))
+            cached = flt._dt    # both filters see the same dts, so they share this value
+        # compare later dts with the dt of the discretisation in use, as VelocityFilter.step does
+        self._dt = cached
+        self._coefficients = tuple(out)
+        return self._coefficients
+
     def update(self, true_state, dt: float) -> None:
         """New measurement at the end of a step of length dt."""
-        positions = self._positions(true_state)
+        th1, al1, th2, al2 = true_state[0], true_state[1], true_state[2], true_state[3]
+        res = self._res
+        if res is not None:
+            q = res[0]
+            th1 = q * round(th1 / q)
+            q = res[1]
+            th2 = q * round(th2 / q)
+        if self._noisy:
+            n1, n2 = self._noise
+            w1, w2 = self._rng.standard_normal(2).tolist()
+            al1 += n1 * w1
+            al2 += n2 * w2
+        cached = self._dt
+        if cached is None or (dt != cached and abs(dt - cached) > 1e-9 * cached):
+            coefficients = self._coefficients_for(dt)
+        else:
+            coefficients = self._coefficients
+        enc, dfl = coefficients
         filters = self._filters
-        for k, flt in enumerate((self._enc_filter, self._def_filter, self._enc_filter, self._def_filter)):
-            if flt is not None:
-                filters[k] = flt.step(filters[k], positions[k], dt)
-        self.measured = self._assemble(true_state, positions)
+        v1, dal1, v2, dal2 = true_state[4], true_state[5], true_state[6], true_state[7]
+        if enc is not None:
+            (a, b, c, d), (e, f) = enc
+            p, v = filters[0]
+            v1 = c * p + d * v + f * th1
+            filters[0] = (a * p + b * v + e * th1, v1)
+            p, v = filters[2]
+            v2 = c * p + d * v + f * th2
+            filters[2] = (a * p + b * v + e * th2, v2)
+        if dfl is not None:
+            (a, b, c, d), (e, f) = dfl
+            p, v = filters[1]
+            dal1 = c * p + d * v + f * al1
+            filters[1] = (a * p + b * v + e * al1, dal1)
+            p, v = filters[3]
+            dal2 = c * p + d * v + f * al2
+            filters[3] = (a * p + b * v + e * al2, dal2)
+        self.measured = (th1, al1, th2, al2, v1, dal1, v2, dal2)
 
     def _positions(self, x):
         th1, al1, th2, al2 = x[0], x[1], x[2], x[3]

@@ -27,7 +27,9 @@ Our sets (issue 5, docs/reproduction.md), beside the paper's:
 * ``tuned-simulation``: ``paper-simulation`` with the fixed-time controller
   switched to variant 1 (composite output, ftlm_controller.variants) and
   retuned controller gains; plant and PSF as in ``paper-simulation``.
-* ``tuned-virtual-rig``: ``virtual-rig`` with the same variant/retuning.
+* ``tuned-virtual-rig``: ``virtual-rig`` with the fixed-time controller
+  switched to variant 1 and its gains retuned on the rig scenario itself
+  (controller parameters only); plant and PSF as in ``virtual-rig``.
 """
 
 from __future__ import annotations
@@ -101,7 +103,24 @@ _TUNED_FIXED_TIME: dict[str, float] = {
            sigma=(0.8 * 1.08985, 0.5 * 1.08985), sigma_tau=(1 * 1.08985, 0.8 * 1.08985)),
 }
 TUNED_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_TUNED_FIXED_TIME}
-TUNED_VIRTUAL_RIG: dict[str, float] = {**VIRTUAL_RIG, **_TUNED_FIXED_TIME}
+
+# Variant 1 retuned on the virtual rig itself (controller parameters only; the
+# plant is `virtual-rig`, PSF keeps the paper's Section 5.2 gains K1 = [80, 160],
+# K2 = [1, 2]): a (1+1) evolution strategy in log space on 10 s in-process
+# runs of the rig, scoring max(ss tracking ratio / 0.4, ss vibration ratio / 0.7)
+# per joint with the hub error kept inside k_b, validated on the 20 s run and
+# on other noise seeds, noise levels, deadzone readings and Coulomb friction
+# (docs/reproduction.md, "virtual rig"). Values rounded to 4 significant digits.
+# k_b, vartheta1/2 and the RBF widths stay the paper's.
+_TUNED_RIG_FIXED_TIME: dict[str, float] = {
+    "controller.variant": 1,
+    **_pair("beta", -0.7395, -0.4652),
+    **_pair("gamma", 1.344, 0.3336),
+    **_set(K11=(2.217, 3.747), K12=(5.002, 96.71), K21=(2.356, 0.1434), K22=(3.807e-05, 0.004391),
+           Gamma=(15.76, 2.258), Gamma_tau=(82.92, 53.05), sigma=(6.247, 1.465),
+           sigma_tau=(0.4972, 0.1041), mu=(5.817, 0.3229)),
+}
+TUNED_VIRTUAL_RIG: dict[str, float] = {**VIRTUAL_RIG, **_TUNED_RIG_FIXED_TIME}
 
 PARAMETER_SETS: dict[str, dict[str, float]] = {
     "paper-simulation": PAPER_SIMULATION,
@@ -116,5 +135,5 @@ DESCRIPTIONS = {
     "paper-experiment": "Paper Section 5.2 (experiment); xi, xi_tau and deadzone from Section 4.1",
     "virtual-rig": "paper-experiment gains on the plant with the rig's sensors, filters and torque limits",
     "tuned-simulation": "paper-simulation with the fixed-time law on a composite output, retuned (ours)",
-    "tuned-virtual-rig": "virtual-rig with the fixed-time law on a composite output, retuned (ours)",
+    "tuned-virtual-rig": "virtual-rig with the fixed-time law on a composite output, retuned on the rig (ours)",
 }

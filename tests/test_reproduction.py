@@ -1,5 +1,12 @@
-"""The paper-simulation targets of issue 5 on a shortened in-process run (one square-wave edge and the
-plateau after it: the first half-period, 5 s; a run cut mid-plateau would put the steady-state window inside the transient): fixed-time best variant (parameter set tuned-simulation) against PSF."""
+"""The issue-5 targets on shortened in-process runs (one square-wave edge and the plateau after it:
+the first half-period, 5 s; a run cut mid-plateau would put the steady-state window inside the
+transient): fixed-time best variant against PSF, for both scenarios.
+
+* paper-simulation: parameter set tuned-simulation against PSF of paper-simulation (ideal plant).
+* virtual-rig: parameter set tuned-virtual-rig against PSF of virtual-rig (Section 5.2 gains), both on
+  the rig's plant (encoder quantisation, seeded strain-gauge noise, vendor velocity filters,
+  saturation, the rig's deadzone reading), the controllers fed the measured outputs.
+"""
 import numpy as np
 import pytest
 
@@ -9,27 +16,35 @@ from ftlm_analysis.metrics import run_metrics
 from ftlm_controller import FixedTimeGains, PSFController, PSFGains, ReferenceGenerator
 from ftlm_controller.variants import make_fixed_time
 from ftlm_plant import Plant
+from ftlm_plant.parameters import parameters_from_dict
 from ssp.parameter_sets import PARAMETER_SETS
+
+PSF_NAMES = ("K1_1", "K1_2", "K2_1", "K2_2")
 
 
 def _controller_values(name):
     return {k.split(".", 1)[1]: v for k, v in PARAMETER_SETS[name].items() if k.startswith("controller.")}
 
 
-def _metrics(controller, k_b, stop=5.0):
-    out = simulate(controller, Plant(), ReferenceGenerator(), stop, 1e-3)
+def _plant(name):
+    values = {k.split(".", 1)[1]: v for k, v in PARAMETER_SETS[name].items() if k.startswith("plant.")}
+    if "saturation_enabled" in values:
+        values["saturation_enabled"] = bool(values["saturation_enabled"])
+    return Plant(parameters_from_dict(values))
+
+
+def _metrics(controller, plant, k_b, stop=5.0):
+    out = simulate(controller, plant, ReferenceGenerator(), stop, 1e-3)
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
-    m = run_metrics(out["time"], pair("theta{}"), pair("theta{}_ref"), pair("dtheta{}_ref"),
-                    pair("alpha{}"), pair("tau{}"), k_b=k_b)
-    return m, controller
+    return run_metrics(out["time"], pair("theta{}"), pair("theta{}_ref"), pair("dtheta{}_ref"),
+                       pair("alpha{}"), pair("tau{}"), k_b=k_b)
 
 
-@pytest.fixture(scope="module")
-def short_runs():
-    values = _controller_values("tuned-simulation")
+def _short_runs(tuned_set, paper_set):
+    values = _controller_values(tuned_set)
     variant = dict(variant=int(values.pop("variant")), beta=(values.pop("beta_1"), values.pop("beta_2")),
                    gamma=(values.pop("gamma_1"), values.pop("gamma_2")))
-    gains = FixedTimeGains.from_dict({k: v for k, v in values.items() if not k.startswith("K1_") and not k.startswith("K2_")})
+    gains = FixedTimeGains.from_dict({k: v for k, v in values.items() if k not in PSF_NAMES})
     k_b = [gains.k_b_1, gains.k_b_2]
     ft = make_fixed_time(gains, **variant)
     law_f1 = []
@@ -41,10 +56,17 @@ def short_runs():
         return tau
 
     ft.compute = recording
-    ft_metrics, _ = _metrics(ft, k_b)
+    ft_metrics = _metrics(ft, _plant(tuned_set), k_b)
     ft_metrics["barrier_margin_law_min_rad"] = [float(min(k_b[j] - abs(f[j]) for f in law_f1)) for j in range(2)]
-    psf_metrics, _ = _metrics(PSFController(PSFGains()), k_b)
+    psf_values = _controller_values(paper_set)
+    psf = PSFController(PSFGains(**{k: psf_values[k] for k in PSF_NAMES}))
+    psf_metrics = _metrics(psf, _plant(paper_set), k_b)
     return {"fixed_time": ft_metrics, "psf": psf_metrics}
+
+
+@pytest.fixture(scope="module")
+def short_runs():
+    return _short_runs("tuned-simulation", "paper-simulation")
 
 
 def test_paper_simulation_targets_hold_on_a_short_run(short_runs):
@@ -52,3 +74,24 @@ def test_paper_simulation_targets_hold_on_a_short_run(short_runs):
     assert len(targets) == 6
     failed = [(t["target"], t["values"]) for t in targets if not all(t["holds"])]
     assert failed == []
+
+
+def test_virtual_rig_targets_hold_on_a_short_run():
+    runs = _short_runs("tuned-virtual-rig", "virtual-rig")
+    targets = evaluate_targets("virtual-rig", runs)
+    assert len(targets) == 2
+    failed = [(t["target"], t["values"]) for t in targets if not all(t["holds"])]
+    assert failed == []
+    # the hub error stays inside the barrier on the rig too
+    assert min(runs["fixed_time"]["barrier_margin_min_rad"]) > 0.0
+    assert min(runs["fixed_time"]["barrier_margin_law_min_rad"]) > 0.0
+
+
+def test_the_rig_sets_share_the_plant_and_keep_the_papers_psf_gains():
+    rig, tuned = PARAMETER_SETS["virtual-rig"], PARAMETER_SETS["tuned-virtual-rig"]
+    assert {k: v for k, v in rig.items() if k.startswith("plant.")} == \
+        {k: v for k, v in tuned.items() if k.startswith("plant.")}
+    assert [rig[f"controller.{k}"] for k in PSF_NAMES] == [80.0, 160.0, 1.0, 2.0]
+    experiment = PARAMETER_SETS["paper-experiment"]
+    assert {k: v for k, v in rig.items() if k.startswith("controller.")} == \
+        {k: v for k, v in experiment.items() if k.startswith("controller.")}

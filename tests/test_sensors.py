@@ -66,3 +66,44 @@ def test_coulomb_friction_slows_the_hub():
     free, _ = _run(PlantParameters())
     rubbing, _ = _run(PlantParameters(coulomb_friction1=0.5))
     assert abs(rubbing.state[4]) < abs(free.state[4])
+
+
+def _reference_measurements(params, states, dts):
+    """The sensor models written out plainly (quantise, one PCG64 pair per update,
+    VelocityFilter.step per filter): what the inlined Sensors.update must reproduce."""
+    from ftlm_plant.sensors import Sensors
+
+    res = (encoder_resolution(params.encoder_lines, params.gear_ratio1),
+           encoder_resolution(params.encoder_lines, params.gear_ratio2))
+    rng = np.random.Generator(np.random.PCG64(int(params.noise_seed)))
+    enc = VelocityFilter(params.encoder_velocity_cutoff, params.velocity_filter_damping)
+    dfl = VelocityFilter(params.deflection_velocity_cutoff, params.velocity_filter_damping)
+
+    def positions(x):
+        w = rng.standard_normal(2)
+        return (quantise(x[0], res[0]), x[1] + params.deflection_noise_std1 * float(w[0]),
+                quantise(x[2], res[1]), x[3] + params.deflection_noise_std2 * float(w[1]))
+
+    filters = [(p, 0.0) for p in positions(states[0])]
+    out = []
+    for x, dt in zip(states[1:], dts):
+        pos = positions(x)
+        filters = [(enc if k in (0, 2) else dfl).step(filters[k], pos[k], dt) for k in range(4)]
+        out.append(pos + (filters[0][1], filters[1][1], filters[2][1], filters[3][1]))
+    sensors = Sensors(params)
+    sensors.reset(states[0])
+    got = []
+    for x, dt in zip(states[1:], dts):
+        sensors.update(x, dt)
+        got.append(sensors.measured)
+    return out, got
+
+
+def test_inlined_update_gives_the_plain_models_floats():
+    params = PlantParameters(**RIG)
+    rng = np.random.default_rng(4)
+    states = [tuple(v) for v in rng.normal(0.0, 0.3, size=(400, 8))]
+    # a master's dt jitters in the last bits, and a real change (the clipped last step) happens
+    dts = [1e-3 * (1.0 + 1e-13 * rng.standard_normal()) for _ in range(398)] + [4e-4]
+    expected, got = _reference_measurements(params, states, dts)
+    assert got == expected
