@@ -15,11 +15,12 @@ y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' (parameters
 ``beta_i``, ``gamma_i``; the deflection inputs alpha, dalpha are then used).
 """
 import dataclasses
+from operator import itemgetter
 
 from controller_io import INPUTS, TORQUES, input_slots, read_inputs
 from fmi_adapter import AdapterSlave, Variable
 
-from ftlm_controller.fixed_time import BarrierViolation
+from ftlm_controller.fixed_time import BarrierViolation, FixedTimeController as _Law
 from ftlm_controller.gains import FixedTimeGains
 from ftlm_controller.variants import AS_WRITTEN, make_fixed_time
 from pythonfmu.enums import Fmi2Status
@@ -120,10 +121,20 @@ class FixedTimeController(AdapterSlave):
                                  (self.index["dalpha1"], self.index["dalpha2"]))
         self.tau_slots = (self.index["tau1"], self.index["tau2"])
         self.status_slot = self.index["barrier_status"]
-        self.diagnostic_slots = [
-            (self.index[name], _ATTRIBUTE.get(attribute, attribute), joint)
-            for name, (_, _, attribute, joint) in _DIAGNOSTICS.items()
-        ]
+        # Hot path, resolved once: the law's scalar entry point fed by one C itemgetter over
+        # the ten input slots (the composite variant keeps its own compute), and the 18
+        # diagnostics as plain floats in the law's DIAGNOSTIC_FIELDS order, written with one
+        # slice assignment when their value references are consecutive (they are: table order).
+        fields = [(_ATTRIBUTE.get(attribute, attribute), joint) for _, _, attribute, joint in _DIAGNOSTICS.values()]
+        if fields != [(f, j) for f in _Law.DIAGNOSTIC_FIELDS for j in (0, 1)]:
+            raise ValueError("fixed-time slave: diagnostic outputs do not follow the law's DIAGNOSTIC_FIELDS")
+        self.uses_deflection = bool(getattr(self.law, "uses_deflection", False))
+        self.compute_flat = None if self.uses_deflection else self.law.compute_flat
+        self.read_flat = itemgetter(*(slot for pair in self.slots for slot in pair))
+        self.diagnostic_values = self.law.diagnostic_values
+        refs = [self.index[name] for name in _DIAGNOSTICS]
+        self.diagnostic_range = (refs[0], refs[-1] + 1) if refs == list(range(refs[0], refs[-1] + 1)) else None
+        self.diagnostic_refs = tuple(refs)
         self.problem = ""
         self.warned = False
 
@@ -132,28 +143,33 @@ class FixedTimeController(AdapterSlave):
         law = self.law
         self.problem = ""
         try:
-            inputs = read_inputs(store, self.slots)
-            if getattr(law, "uses_deflection", False):
+            if self.compute_flat is not None:
+                tau = self.compute_flat(*self.read_flat(store))
+            else:
+                inputs = read_inputs(store, self.slots)
                 (a1, a2), (d1, d2) = self.deflection_slots
                 tau = law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
-            else:
-                tau = law.compute(*inputs)
         except BarrierViolation as violation:
             # A real controller stops driving the arm: zero torque, fault raised.
             tau = (0.0, 0.0)
             self.problem = f"{violation} (barrier_guard = 0: stopping)"
             self.log(self.problem, Fmi2Status.error)
-        store[self.tau_slots[0]] = float(tau[0])
-        store[self.tau_slots[1]] = float(tau[1])
-        store[self.status_slot] = law.barrier_status
-        if law.barrier_status and not self.problem and not self.warned:
+        t1, t2 = self.tau_slots
+        store[t1] = float(tau[0])
+        store[t2] = float(tau[1])
+        status = law.barrier_status
+        store[self.status_slot] = status
+        if status and not self.problem and not self.warned:
             self.warned = True
             self.log(f"{law.barrier_message} (barrier_guard = 1: continuing with a saturated barrier)",
                      Fmi2Status.warning)
-        norms = {"weight_norm": law.weight_norm, "weight_tau_norm": law.weight_tau_norm}
-        for slot, attribute, joint in self.diagnostic_slots:
-            source = norms.get(attribute)
-            store[slot] = float((source if source is not None else getattr(law, attribute))[joint])
+        values = self.diagnostic_values()
+        if self.diagnostic_range is not None:
+            first, end = self.diagnostic_range
+            store[first:end] = values
+        else:
+            for slot, value in zip(self.diagnostic_refs, values):
+                store[slot] = value
 
     def advance(self, time, step_size):
         if self.problem:

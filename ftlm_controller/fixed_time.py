@@ -193,7 +193,11 @@ class FixedTimeController:
     overwrites the held quantities and diagnostics of the last call.
     All vector arguments are length-2 sequences [joint 1, joint 2] in rad, rad/s, rad/s^2.
 
-    Diagnostics after compute (tuples (joint 1, joint 2) of floats, rebound by each compute):
+    ``compute_flat(th1, th2, dth1, dth2, thd1, thd2, dthd1, dthd2, ddthd1, ddthd2)`` is the same
+    law with scalar arguments returning a tuple (the FMU's hot path); ``diagnostic_values()``
+    gives the diagnostics below as 18 plain floats (order ``DIAGNOSTIC_FIELDS``).
+
+    Diagnostics after compute (tuples (joint 1, joint 2) of floats, of the last compute):
     ``f1, f2, lambda1, dlambda1, barrier_L1, nn_dynamics (psi_i^T Z_i(S)),
     nn_deadzone (psi_tau_i^T Z_tau,i(S_tau)), tau``; ``weight_norm, weight_tau_norm``
     (current weights); ``barrier_status`` (0 ok, 1 = some |f1_i| >= k_b_i at the last
@@ -212,6 +216,14 @@ class FixedTimeController:
         self._v1 = g.pair("vartheta1")
         self._v2 = g.pair("vartheta2")
         self._sqrt_v2 = tuple(math.sqrt(v) for v in self._v2)
+        # per-joint constants of the scalar part, in the form the hot path uses them; each is
+        # the same float the written-out expression produces (kb*kb, 2.0*kb2, -K11, 0.5 + mu, ...)
+        self._joint = tuple(
+            (kb, kb * kb, 2.0 * (kb * kb), -K11, K12, v1, 0.5 + mu, BARRIER_SATURATION_FRACTION * kb)
+            for kb, K11, K12, v1, mu in zip(self._k_b, self._K11, self._K12, self._v1, self._mu))
+        self._torque = tuple(
+            (v2, sv2, K21, K21 / _SQRT2, 0.25 * K22)
+            for v2, sv2, K21, K22 in zip(self._v2, self._sqrt_v2, self._K21, self._K22))
         # rows: [psi_1, psi_2, psi_tau_1, psi_tau_2]
         self._gamma = g.pair("Gamma") + g.pair("Gamma_tau")
         self._sigma = g.pair("sigma") + g.pair("sigma_tau")
@@ -224,19 +236,35 @@ class FixedTimeController:
         self._zrow = (0, 0, 1, 1) if self._shared else (0, 1, 2, 3)   # layer of weight row k
         self._bank = GaussianRBFBank((g.xi_1, g.xi_tau_1) if self._shared
                                      else (g.xi_1, g.xi_2, g.xi_tau_1, g.xi_tau_2))
-        # One buffer: rows 0-3 the weights [psi_1, psi_2, psi_tau_1, psi_tau_2], rows 4.. the
-        # held layers Z; one Gram product WZ WZ^T gives psi.Z, |psi|^2 and |Z|^2.
-        # Double-buffered so that advance is one product W_new = M @ WZ into the other buffer.
+        # One buffer per step: rows 0-3 the weights [psi_1, psi_2, psi_tau_1, psi_tau_2], rows
+        # 4.. the layers Z of the last compute. Double-buffered: advance is one product
+        # W_new = M @ [W; Z] into the other buffer; the next compute writes its Z there.
         self._bufs = (np.zeros((4 + m, N_NODES)), np.zeros((4 + m, N_NODES)))
-        self._views = tuple((b, b[:4], b[4:], b.T) for b in self._bufs)
+        # raw inputs v = [theta(2), theta'(2), lambda1(2), lambda1'(2), tau_prev(2)]; S and S_tau
+        # pick from v, so one vector x = [v, v*v, 1] feeds all half exponents (GaussianRBFBank.bind_indexed)
+        s_idx, st_idx = (0, 1, 2, 3, 4, 5, 6, 7), (8, 9, 0, 1, 2, 3, 4, 5)
+        rows_inputs = (s_idx, st_idx) if self._shared else (s_idx, s_idx, st_idx, st_idx)
+        self._views = tuple((b, b[:4], b[4:], b[4:].T, self._bank.bind_indexed(b[4:], rows_inputs, 10))
+                            for b in self._bufs)
+        self._dt = None                             # dt of the cached per-row constants
+        self._rows = ()
         self._cur = 0
-        self._WZ, self._W, self._Z, self._WZT = self._views[0]
-        self._gram = np.zeros((4 + m, 4 + m))
-        self._M = np.zeros((4, 4 + m))
-        self._M_flat = self._M.reshape(-1)
+        self._zbuf = 0                              # buffer holding the held Z
+        self._nn_out = np.zeros((4 + m, m))         # [psi_k; Z_j] . Z_l: psi.Z and |Z|^2
+        # One input buffer per step: [x (21) | M (4 x (4 + m))]. advance only computes M (Python
+        # floats, _Mv) and marks the update pending; the next compute fills x and M with one
+        # assignment and applies W_new = M @ [W; Z] before evaluating the new Z (_flush does the
+        # same for readers of the weights).
+        self._inbuf = np.zeros(21 + 4 * (4 + m))
+        self._x = self._inbuf[:21]
+        self._M = self._inbuf[21:].reshape(4, 4 + m)
+        self._M_flat = self._inbuf[21:]
         self._M_template = [0.0] * (4 * (4 + m))
+        self._Mv = self._M_template
+        self._pending = False
         self._M_diag = tuple(k * (4 + m) + k for k in range(4))
         self._M_forc = tuple(k * (4 + m) + 4 + self._zrow[k] for k in range(4))
+        self._nn_pick = tuple((k, self._zrow[k]) for k in range(4))
         self._tau_prev = [0.0, 0.0]                 # torque held over the last step (S_tau)
         self._wnorm = [0.0, 0.0, 0.0, 0.0]          # |rows of W| after the last advance
         # held quantities of the last compute
@@ -244,107 +272,170 @@ class FixedTimeController:
         self._held_tau = [0.0, 0.0]
         self._held_nn = [0.0, 0.0, 0.0, 0.0]        # psi_k . Z_k
         self._held_zz = [0.0, 0.0, 0.0, 0.0]        # |Z_k|^2
-        self._held_ww = [0.0, 0.0, 0.0, 0.0]        # |psi_k|^2
+        self._held_ww = [0.0, 0.0, 0.0, 0.0]        # |psi_k|^2 of the current weights
         self._held_valid = False
+        self._fresh = False                         # a compute since the last advance
         # diagnostics of the last compute: tuples (joint 1, joint 2)
-        self.f1 = self.f2 = self.lambda1 = self.dlambda1 = self.barrier_L1 = (0.0, 0.0)
-        self.nn_dynamics = self.nn_deadzone = self.tau = (0.0, 0.0)
+        self.tau = (0.0, 0.0)
+        self._diag_row = [0.0] * 14
         self.barrier_status = 0
         self.barrier_message = ""
+
+    # diagnostics of the last compute, (joint 1, joint 2), read from the row compute stores
+    f1 = property(lambda self: tuple(self._diag_row[0:2]), doc="f1 = theta - theta_d (eq. 12)")
+    f2 = property(lambda self: tuple(self._diag_row[2:4]), doc="f2 = theta' - lambda1 (eq. 13)")
+    lambda1 = property(lambda self: tuple(self._diag_row[4:6]), doc="virtual control (eq. 14)")
+    dlambda1 = property(lambda self: tuple(self._diag_row[6:8]), doc="lambda1' along the trajectory")
+    barrier_L1 = property(lambda self: tuple(self._diag_row[8:10]), doc="L1 (eq. 15)")
+    nn_dynamics = property(lambda self: tuple(self._diag_row[10:12]), doc="psi_i^T Z_i(S)")
+    nn_deadzone = property(lambda self: tuple(self._diag_row[12:14]), doc="psi_tau_i^T Z_tau,i(S_tau)")
 
     # ------------------------------------------------------------------ law
     def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d) -> np.ndarray:
         """Torque [N.m] (new array, shape (2,)) at this communication point. Does not
         change weights or tau_prev. Raises BarrierViolation (barrier_guard 0) when some
         |f1_i| >= k_b_i, ValueError on non-finite torque (e.g. NaN inputs)."""
-        th = (float(theta[0]), float(theta[1]))
-        dth = (float(dtheta[0]), float(dtheta[1]))
-        thd = (float(theta_d[0]), float(theta_d[1]))
-        dthd = (float(dtheta_d[0]), float(dtheta_d[1]))
-        ddthd = (float(ddtheta_d[0]), float(ddtheta_d[1]))
+        return np.array(self.compute_flat(theta[0], theta[1], dtheta[0], dtheta[1], theta_d[0], theta_d[1],
+                                          dtheta_d[0], dtheta_d[1], ddtheta_d[0], ddtheta_d[1]))
+
+    def compute_flat(self, th0, th1, dth0, dth1, thd0, thd1, dthd0, dthd1, ddthd0, ddthd1) -> tuple:
+        """``compute`` with the ten inputs as scalars; returns the torque as a tuple of floats."""
+        th = (float(th0), float(th1))
+        dth = (float(dth0), float(dth1))
+        thd = (float(thd0), float(thd1))
+        dthd = (float(dthd0), float(dthd1))
+        ddthd = (float(ddthd0), float(ddthd1))
 
         if not math.isfinite(th[0] + th[1] + dth[0] + dth[1] + thd[0] + thd[1]
                              + dthd[0] + dthd[1] + ddthd[0] + ddthd[1]):
             raise ValueError(f"fixed-time controller: non-finite input (theta={th}, dtheta={dth}, "
                                  f"theta_d={thd}, dtheta_d={dthd}, ddtheta_d={ddthd})")
-        f1 = [th[0] - thd[0], th[1] - thd[1]]               # eq. 12
+        f1 = (th[0] - thd[0], th[1] - thd[1])                # eq. 12
         status = 0
         message = ""
         lam = [0.0, 0.0]
         dlam = [0.0, 0.0]
         L1 = [0.0, 0.0]
         gain = [0.0, 0.0]
+        saturate = self._saturate
+        joint = self._joint
         for i in (0, 1):
             e = f1[i]
-            kb = self._k_b[i]
-            if not abs(e) < kb:
+            kb, kb2, two_kb2, nK11, K12, v1, mu_h, lim = joint[i]
+            ae = abs(e)
+            if not ae < kb:
                 status = 1
                 message += (f"{'; ' if message else ''}barrier violated on joint {i + 1}: "
-                            f"|f1_{i + 1}| = |{th[i]!r} - {thd[i]!r}| = {abs(e)!r} rad >= k_b_{i + 1} = {kb!r} rad")
+                            f"|f1_{i + 1}| = |{th[i]!r} - {thd[i]!r}| = {ae!r} rad >= k_b_{i + 1} = {kb!r} rad")
+                if not saturate:
+                    continue                                 # raises below
             ec = e
-            if self._saturate:
-                lim = BARRIER_SATURATION_FRACTION * kb
-                if abs(e) > lim:
-                    ec = math.copysign(lim, e)
-            elif status and not abs(e) < kb:
-                continue                                     # raises below
-            bt, dbt, L1[i] = barrier_terms(ec, kb, self._K11[i], self._K12[i], self._v1[i])
+            if saturate and ae > lim:
+                ec = math.copysign(lim, e)
+            # barrier_terms(ec, kb, K11, K12, v1) written out (same operations, same floats)
+            e2 = ec * ec
+            u = e2 / kb2
+            if u < _SERIES_U:
+                ratio = 1.0 + u * (0.5 + u * (1.0 / 3.0 + u * 0.25))
+            else:
+                ratio = -math.log1p(-u) / u
+            L = 0.5 * u * ratio                              # eq. 15
+            h = math.sqrt(ratio / two_kb2)                   # L1^(1/2) = |f1| h
+            aec = abs(ec)
+            sqrt_L1 = aec * h
+            if e2 >= v1:
+                D = e2
+                dg = -kb2 / e2 - 1.0
+            else:
+                D = v1
+                dg = (kb2 - 3.0 * e2) / v1
+            g = ec * (kb2 - e2) / D
+            Lsq = L * L
+            bt = nK11 * g * sqrt_L1 - K12 * g * Lsq
             if ec != e:
                 dbt = 0.0                                    # saturated barrier terms are flat in f1
-            lam[i] = bt + dthd[i] - (0.5 + self._mu[i]) * e  # eq. 14
-            dlam[i] = (dbt - (0.5 + self._mu[i])) * (dth[i] - dthd[i]) + ddthd[i]  # lambda1'
-            gain[i] = 0.5 / (kb * kb - ec * ec) + 1.0
+            else:
+                dbt = (nK11 * (dg * sqrt_L1 + aec / (2.0 * h * D))
+                       - K12 * (dg * Lsq + 2.0 * L * e2 / D))
+            L1[i] = L
+            lam[i] = bt + dthd[i] - mu_h * e                 # eq. 14
+            dlam[i] = (dbt - mu_h) * (dth[i] - dthd[i]) + ddthd[i]  # lambda1'
+            gain[i] = 0.5 / (kb2 - e2) + 1.0
         self.barrier_status = status
         self.barrier_message = message
-        if status and not self._saturate:
-            self.f1 = tuple(f1)
+        if status and not saturate:
+            self._diag_row[0:2] = f1
             self._held_valid = False
             raise BarrierViolation(message)
 
         f2 = [dth[0] - lam[0], dth[1] - lam[1]]             # eq. 13
         self._held_valid = False                             # until this compute completes
-        tp = self._tau_prev
-        S = [th[0], th[1], dth[0], dth[1], lam[0], lam[1], dlam[0], dlam[1]]
-        S_tau = [tp[0], tp[1], th[0], th[1], dth[0], dth[1], lam[0], lam[1]]
-        self._bank.evaluate_lists((S, S_tau) if self._shared else (S, S, S_tau, S_tau), self._Z)
-        G = np.dot(self._WZ, self._WZT, out=self._gram).tolist()
+        tp0, tp1 = self._tau_prev
+        a0, a1 = th
+        b0, b1 = dth
+        c0, c1 = lam
+        d0, d1 = dlam
+        x = [a0, a1, b0, b1, c0, c1, d0, d1, tp0, tp1,
+             a0 * a0, a1 * a1, b0 * b0, b1 * b1, c0 * c0, c1 * c1, d0 * d0, d1 * d1, tp0 * tp0, tp1 * tp1,
+             1.0]
+        cur = self._cur
+        if self._pending:
+            # the last advance's weight update, then the new Z in the other buffer
+            self._inbuf[:] = x + self._Mv
+            nxt = 1 - cur
+            np.dot(self._M, self._bufs[cur], out=self._views[nxt][1])
+            self._cur = cur = nxt
+            self._pending = False
+        else:
+            self._x[:] = x
+        WZ, _, _, ZT, evaluate = self._views[cur]
+        evaluate(self._x)                                    # Z, Z_tau (eq. 10) into this buffer
+        self._zbuf = cur
+        G = np.dot(WZ, ZT, out=self._nn_out).tolist()       # one product: psi.Z and |Z|^2
         if self._shared:
-            nn = [G[0][4], G[1][4], G[2][5], G[3][5]]
-            z0, z1 = G[4][4], G[5][5]
+            nn = [G[0][0], G[1][0], G[2][1], G[3][1]]
+            z0 = G[4][0]
+            z1 = G[5][1]
             self._held_zz = [z0, z0, z1, z1]
         else:
-            nn = [G[0][4], G[1][5], G[2][6], G[3][7]]
-            self._held_zz = [G[4][4], G[5][5], G[6][6], G[7][7]]
+            nn = [G[0][0], G[1][1], G[2][2], G[3][3]]
+            self._held_zz = [G[4][0], G[5][1], G[6][2], G[7][3]]
         self._held_nn = nn
-        self._held_ww = [G[0][0], G[1][1], G[2][2], G[3][3]]
 
         tau = [0.0, 0.0]
+        torque = self._torque
         for i in (0, 1):
             x = f2[i]
-            v2 = self._v2[i]
+            v2, sv2, K21, c21, c22 = torque[i]
             if x * x >= v2:
-                sg = 1.0 if x > 0 else -1.0
+                s21 = c21 if x > 0 else -c21                 # K21 sgn / sqrt(2), sgn = +-1
             else:
-                sg = x / self._sqrt_v2[i]
+                s21 = K21 * (x / sv2) / _SQRT2
             tau[i] = (-gain[i] * x + nn[i] + nn[2 + i]
-                      - self._K21[i] * sg / _SQRT2
-                      - 0.25 * self._K22[i] * x * x * x)    # eq. 22, sign corrected
-        if not (math.isfinite(tau[0]) and math.isfinite(tau[1])):
+                      - s21
+                      - c22 * x * x * x)                     # eq. 22, sign corrected
+        t0, t1 = tau
+        if not (math.isfinite(t0) and math.isfinite(t1)):
             raise ValueError(f"fixed-time controller: non-finite torque {tau} "
                              f"(theta={th}, dtheta={dth}, theta_d={thd}, dtheta_d={dthd}, ddtheta_d={ddthd})")
 
         self._held_f2 = f2
         self._held_tau = tau
         self._held_valid = True
-        self.f1 = (f1[0], f1[1])
-        self.f2 = (f2[0], f2[1])
-        self.lambda1 = (lam[0], lam[1])
-        self.dlambda1 = (dlam[0], dlam[1])
-        self.barrier_L1 = (L1[0], L1[1])
-        self.nn_dynamics = (nn[0], nn[1])
-        self.nn_deadzone = (nn[2], nn[3])
-        self.tau = (tau[0], tau[1])
-        return np.array(tau)
+        self._fresh = True
+        self.tau = out = (t0, t1)
+        self._diag_row = [f1[0], f1[1], f2[0], f2[1], lam[0], lam[1], dlam[0], dlam[1],
+                          L1[0], L1[1], nn[0], nn[1], nn[2], nn[3]]
+        return out
+
+    DIAGNOSTIC_FIELDS = ("f1", "f2", "lambda1", "dlambda1", "barrier_L1", "nn_dynamics", "nn_deadzone",
+                         "weight_norm", "weight_tau_norm")
+    """Order of ``diagnostic_values()``: each field for joint 1, then joint 2."""
+
+    def diagnostic_values(self) -> list:
+        """The diagnostics of the last compute and the current weight norms as 18 plain floats
+        (new list), in the order of ``DIAGNOSTIC_FIELDS`` (joint 1, joint 2 each)."""
+        return self._diag_row + self._wnorm
 
     # ----------------------------------------------------------- adaptation
     def advance(self, dt: float) -> None:
@@ -355,37 +446,91 @@ class FixedTimeController:
         dt = float(dt)
         if not (dt >= 0.0 and math.isfinite(dt)):
             raise ValueError(f"advance: dt = {dt!r} must be finite and >= 0")
-        f2 = self._held_f2
+        if self._pending:
+            self._flush()                    # a second advance without compute in between
+        cur = self._cur
+        view = self._views[cur]
+        if not self._fresh:
+            # a second advance over the same held inputs: the held Z into this buffer and
+            # psi.Z of the current weights (rare path)
+            if self._zbuf != cur:
+                view[2][...] = self._views[self._zbuf][2]
+                self._zbuf = cur
+            G = np.dot(view[0], view[3], out=self._nn_out).tolist()
+            self._held_nn = [G[k][l] for k, l in self._nn_pick]
+        if dt != self._dt:
+            self._set_step(dt)
+        f0, f1 = self._held_f2
         nn = self._held_nn
         zz = self._held_zz
         ww = self._held_ww
-        gam = self._gamma
-        sig = self._sigma
+        wnorm = self._wnorm
         Mv = list(self._M_template)
-        diag = self._M_diag
-        forc = self._M_forc
-        for k in range(4):
-            ck = dt * gam[k]
-            cf = ck * f2[k & 1]
-            # |v|^2 = |psi - c f2 Z|^2 from the held Gram entries (weights unchanged since compute)
+        sqrt = math.sqrt
+        cbrt = math.cbrt
+        for k, ck, a, p, p3, linear, di, fi in self._rows:
+            cf = ck * (f1 if k & 1 else f0)
+            # |v|^2 = |psi - c f2 Z|^2 from |psi|^2, psi.Z and |Z|^2
             vsq = ww[k] - 2.0 * cf * nn[k] + cf * cf * zz[k]
-            a = 1.0 + ck * sig[k]
-            r = _cubic_root(ck, a, math.sqrt(vsq) if vsq > 0.0 else 0.0)
-            self._wnorm[k] = r
+            # r = _cubic_root(ck, a, |v|) written out, with the dt-only terms cached
+            if not vsq > 0.0:
+                r = 0.0
+            elif linear:
+                r = sqrt(vsq) / a
+            else:
+                qq = sqrt(vsq) / ck
+                A = cbrt(0.5 * qq + sqrt(0.25 * qq * qq + p3))
+                B = p / (3.0 * A)
+                r = qq / (A * A + A * B + B * B)
+            wnorm[k] = r
+            ww[k] = r * r                    # |psi_new| = |v| / (a + c r^2) = r exactly
             sk = 1.0 / (a + ck * r * r)
-            Mv[diag[k]] = sk
-            Mv[forc[k]] = -sk * cf
-        self._M_flat[:] = Mv
-        # psi_new = (psi - c f2 Z) / (1 + c (sigma + r^2)) for the 4 rows, written to the other buffer
-        nxt = 1 - self._cur
-        view = self._views[nxt]
-        np.dot(self._M, self._WZ, out=view[1])
-        view[2][...] = self._Z                               # held Z moves along (state consistency)
-        self._cur = nxt
-        self._WZ, self._W, self._Z, self._WZT = view
+            Mv[di] = sk
+            Mv[fi] = -sk * cf
+        # psi_new = (psi - c f2 Z) / (1 + c (sigma + r^2)) for the 4 rows: M @ [W; Z], applied by
+        # the next compute (or _flush) into the other buffer
+        self._Mv = Mv
+        self._pending = True
+        self._fresh = False
         self._tau_prev = list(self._held_tau)
 
+    def _flush(self) -> None:
+        """Apply a pending weight update (see __init__) now."""
+        if self._pending:
+            cur = self._cur
+            self._M_flat[:] = self._Mv
+            nxt = 1 - cur
+            np.dot(self._M, self._bufs[cur], out=self._views[nxt][1])
+            self._cur = nxt
+            self._pending = False
+
+    def _set_step(self, dt: float) -> None:
+        """Per-row constants of advance that depend on dt only (those of _cubic_root)."""
+        rows = []
+        for k in range(4):
+            ck = dt * self._gamma[k]
+            a = 1.0 + ck * self._sigma[k]
+            linear = ck == 0.0
+            p = p3 = 0.0
+            if not linear:
+                p = a / ck
+                linear = p > 1e100              # c negligible: r = q/a to machine precision
+                p3 = p * p * p / 27.0
+            rows.append((k, ck, a, p, p3, linear, self._M_diag[k], self._M_forc[k]))
+        self._rows = tuple(rows)
+        self._dt = dt
+
     # ------------------------------------------------------------ state
+    @property
+    def _W(self) -> np.ndarray:
+        self._flush()
+        return self._views[self._cur][1]
+
+    @property
+    def _Z(self) -> np.ndarray:
+        """The held layers Z of the last compute."""
+        return self._views[self._zbuf][2]
+
     @property
     def weights(self) -> np.ndarray:
         """Copy of psi, shape (2, 256): row i = joint i+1."""
@@ -425,31 +570,52 @@ class FixedTimeController:
             "held_zz": np.array(self._held_zz),
             "held_ww": np.array(self._held_ww),
             "held_valid": bool(self._held_valid),
+            "fresh": bool(self._fresh),
         }
 
     def set_state(self, state: dict) -> None:
-        """Restore a ``get_state()`` snapshot (values are copied)."""
+        """Restore a ``get_state()`` snapshot (values are copied).
+
+        ``held_ww`` is |psi_k|^2 as carried by advance (r_k^2); if the snapshot's psi was
+        edited so that it no longer matches (relative 1e-9), the exact norms are used."""
         psi = np.asarray(state["psi"], dtype=float)
         psi_tau = np.asarray(state["psi_tau"], dtype=float)
         Z = np.asarray(state["held_Z"], dtype=float)
-        if psi.shape != (2, N_NODES) or psi_tau.shape != (2, N_NODES) or Z.shape != self._Z.shape:
-            raise ValueError(f"set_state: psi/psi_tau must be (2, 256) and held_Z {self._Z.shape}")
-        self._W[:2] = psi
-        self._W[2:] = psi_tau
-        self._Z[...] = Z
+        self._pending = False                       # the restored weights replace any pending update
+        cur = self._views[self._cur]
+        if psi.shape != (2, N_NODES) or psi_tau.shape != (2, N_NODES) or Z.shape != cur[2].shape:
+            raise ValueError(f"set_state: psi/psi_tau must be (2, 256) and held_Z {cur[2].shape}")
+        W = cur[1]
+        W[:2] = psi
+        W[2:] = psi_tau
+        cur[2][...] = Z
+        self._zbuf = self._cur
         self._wnorm = [float(x) for x in state["weight_norms"]]
         self._tau_prev = [float(x) for x in state["tau_prev"]]
         self._held_f2 = [float(x) for x in state["held_f2"]]
         self._held_tau = [float(x) for x in state["held_tau"]]
         self._held_nn = [float(x) for x in state["held_nn"]]
         self._held_zz = [float(x) for x in state["held_zz"]]
-        self._held_ww = [float(x) for x in state["held_ww"]]
+        ww = [float(x) for x in state["held_ww"]]
+        exact = [float(row @ row) for row in W]
+        for k in range(4):
+            if not abs(ww[k] - exact[k]) <= 1e-9 * exact[k]:
+                ww[k] = exact[k]
+                self._wnorm[k] = math.sqrt(exact[k])
+        self._held_ww = ww
         self._held_valid = bool(state["held_valid"])
+        self._fresh = bool(state.get("fresh", False))
+        if self._fresh:
+            # psi.Z must belong to the restored weights
+            G = np.dot(cur[0], cur[3], out=self._nn_out).tolist()
+            self._held_nn = [G[k][l] for k, l in self._nn_pick]
 
     def reset(self) -> None:
         """Zero weights (Section 4.1 initial weights), tau_prev = 0, no held quantities."""
         for b in self._bufs:
             b[...] = 0.0
+        self._pending = False
+        self._zbuf = self._cur
         self._wnorm = [0.0, 0.0, 0.0, 0.0]
         self._tau_prev = [0.0, 0.0]
         self._held_f2 = [0.0, 0.0]
@@ -458,8 +624,9 @@ class FixedTimeController:
         self._held_zz = [0.0, 0.0, 0.0, 0.0]
         self._held_ww = [0.0, 0.0, 0.0, 0.0]
         self._held_valid = False
-        self.f1 = self.f2 = self.lambda1 = self.dlambda1 = self.barrier_L1 = (0.0, 0.0)
-        self.nn_dynamics = self.nn_deadzone = self.tau = (0.0, 0.0)
+        self._fresh = False
+        self.tau = (0.0, 0.0)
+        self._diag_row = [0.0] * 14
         self.barrier_status = 0
         self.barrier_message = ""
 
