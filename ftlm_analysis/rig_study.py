@@ -3,12 +3,15 @@
     .venv/bin/python -m ftlm_analysis.rig_study ablation [--stop 10] [--set tuned-virtual-rig]
     .venv/bin/python -m ftlm_analysis.rig_study robustness [--stop 20]
     .venv/bin/python -m ftlm_analysis.rig_study window [--set old|psf] [--network-scale2 0.1]
+    .venv/bin/python -m ftlm_analysis.rig_study simulation [--stop 20]
 
 ``ablation``: PSF (set ``virtual-rig``) and the fixed-time variant (``--set``; ``old`` = the
 simulation's retuning on the rig plant, the previous ``tuned-virtual-rig``) with one part
 of the rig's realism switched off at a time, both on the same modified plant.
 ``robustness``: ``tuned-virtual-rig`` against PSF on other noise seeds, noise levels,
 deadzone readings and with Coulomb friction; prints the issue's ratios FT / PSF.
+``simulation``: the law as written (set ``paper-simulation``) with one change at a time,
+on the paper-simulation plant: why its links ring (the first table of docs/reproduction.md).
 ``window``: what the fixed-time command does in the steady-state window [8, 10] s of a
 10 s rig run: its range, the share of samples outside the deadzone and at the saturation,
 the dynamics network's output psi^T Z (``--network-scale2`` multiplies joint 2's Gamma and
@@ -84,10 +87,10 @@ def make_controllers(values: dict):
     return make_fixed_time(gains, **variant), psf, [gains.k_b_1, gains.k_b_2]
 
 
-def metrics_of(controller, values: dict, k_b, stop: float) -> dict:
+def metrics_of(controller, values: dict, k_b, stop: float, step: float = 1e-3) -> dict:
     from ftlm_controller import ReferenceGenerator
 
-    out = simulate(controller, make_plant(values), ReferenceGenerator(), stop, 1e-3)
+    out = simulate(controller, make_plant(values), ReferenceGenerator(), stop, step)
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
     return run_metrics(out["time"], pair("theta{}"), pair("theta{}_ref"), pair("dtheta{}_ref"),
                        pair("alpha{}"), pair("tau{}"), k_b=k_b)
@@ -102,13 +105,44 @@ def compare(ft_set: str, change: dict, stop: float):
     return metrics_of(ft, ft_values, k_b, stop), metrics_of(psf, psf_values, k_b, stop)
 
 
+_NETWORKS_OFF = {f"controller.{g}_{j}": 1e-9 for g in ("Gamma", "Gamma_tau") for j in (1, 2)}
+# (row, change of the paper-simulation set, communication step)
+SIMULATION_ABLATIONS = (
+    ("as written", {}, 1e-3),
+    ("both networks off (Gamma = 1e-9)", _NETWORKS_OFF, 1e-3),
+    ("K21 (smooth sign) = 1e-6", {"controller.K21_1": 1e-6, "controller.K21_2": 1e-6}, 1e-3),
+    ("K12 = 1e-6", {"controller.K12_1": 1e-6, "controller.K12_2": 1e-6}, 1e-3),
+    ("K11 = K12 = 1e-6", {f"controller.{g}_{j}": 1e-6 for g in ("K11", "K12") for j in (1, 2)}, 1e-3),
+    ("step 0.2 ms instead of 1 ms", {}, 2e-4),
+    ("plant without deadzone", {f"plant.{b}{j}": 0.0 for b in ("b_r", "b_l") for j in (1, 2)}, 1e-3),
+)
+
+
+def _simulation_ablation(stop: float) -> int:
+    keys = ("tracking_error_steady_state_deg", "vibration_max_deg", "vibration_rms_deg",
+            "vibration_steady_state_deg")
+    print("| experiment (FT as written, one change) | ss tracking [deg] | vib. max [deg] | vib. RMS [deg] "
+          "| ss vib. [deg] |")
+    print("|---|---|---|---|---|")
+    base = parameter_set("paper-simulation")
+    rows = [(name, change, step, 0) for name, change, step in SIMULATION_ABLATIONS]
+    rows.append(("PSF (reference)", {}, 1e-3, 1))
+    for name, change, step, which in rows:
+        values = {**base, **change}
+        controllers = make_controllers(values)
+        m = metrics_of(controllers[which], values, controllers[2], stop, step)
+        print(f"| {name} | " + " | ".join(_pair(m, key, 3 if key.endswith("state_deg") else 2) for key in keys)
+              + " |", flush=True)
+    return 0
+
+
 def _pair(m, key, digits=3):
     return f"{m[key][0]:.{digits}f} / {m[key][1]:.{digits}f}"
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ftlm_analysis.rig_study")
-    parser.add_argument("study", choices=("ablation", "robustness", "window"))
+    parser.add_argument("study", choices=("ablation", "robustness", "window", "simulation"))
     parser.add_argument("--network-scale2", type=float, default=1.0)
     parser.add_argument("--stop", type=float, default=None, help="default: 10 s (ablation), 20 s (robustness)")
     parser.add_argument("--set", default="tuned-virtual-rig", help="fixed-time set, or 'old' (ablation)")
@@ -116,6 +150,8 @@ def main(argv=None) -> int:
     ss_t, ss_v = "tracking_error_steady_state_deg", "vibration_steady_state_deg"
     if args.study == "window":
         return _window(args)
+    if args.study == "simulation":
+        return _simulation_ablation(args.stop or 20.0)
     if args.study == "ablation":
         stop = args.stop or 10.0
         print(f"| plant change | PSF ss tracking | FT ({args.set}) ss tracking | PSF ss vib. | FT ss vib. |")
