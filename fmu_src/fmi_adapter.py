@@ -169,6 +169,24 @@ class AdapterSlave(Fmi2Slave):
         self.outputs_stale = True
         self._refresh_outputs()
 
+    def terminate(self):
+        # pythonfmu's C layer passes doStep and setReal through after fmi2Terminate:
+        # refuse them here. The refusing setters shadow the methods on this instance
+        # only, so the hot path (set_real every step) costs nothing extra before.
+        self.initialized = False
+        self.failure = "doStep called after fmi2Terminate (only fmi2Reset or fmi2FreeInstance are allowed)"
+        self.set_real = self.set_integer = self.set_boolean = self._set_after_terminate
+
+    def _set_after_terminate(self, vrs, values):
+        self.log(f"set {self._names(vrs)} after fmi2Terminate: ignored", Fmi2Status.error)
+
+    def _names(self, vrs) -> str:
+        return ", ".join(self.vars[vr].name if vr in self.vars else f"unknown value reference {vr}" for vr in vrs)
+
+    def _bad_reference(self, call, vrs):
+        # A host bug, but an IndexError leaving here would be fmi2Fatal (see above).
+        self.log(f"{call}: {self._names(vrs)}: no such variable; call ignored", Fmi2Status.error)
+
     def _configure_checked(self) -> str:
         """Configure from the parameters; the problem as text, or ''."""
         for reference in self.parameter_refs:
@@ -177,8 +195,16 @@ class AdapterSlave(Fmi2Slave):
                 return f"invalid parameter: {self.vars[reference].name} = {value!r} is not finite"
         try:
             self.configure(self.parameters())
-        except Exception as error:  # no exception may reach pythonfmu (see above)
+        except ValueError as error:  # by contract its message names the parameter
             return f"invalid parameter: {error}"
+        except Exception as error:  # no exception may reach pythonfmu (see above)
+            # e.g. OverflowError from a huge value: name the parameters that were changed
+            changed = ", ".join(
+                f"{row.name} = {self.values[self.index[row.name]]!r}"
+                for row in self.interface
+                if row.causality == "parameter" and self.values[self.index[row.name]] != row.start
+            )
+            return f"invalid parameter: {type(error).__name__}: {error} (parameters set: {changed or 'none'})"
         return ""
 
     def do_step(self, current_time: float, step_size: float) -> bool:
@@ -238,12 +264,19 @@ class AdapterSlave(Fmi2Slave):
         # doStep, and leaves the outputs as they were.
         if self.outputs_stale and self.initialized and not self._non_finite_inputs():
             self._refresh_outputs()
-        return list(map(self.values.__getitem__, vrs))
+        try:  # try costs nothing until it catches (Python >= 3.11)
+            return list(map(self.values.__getitem__, vrs))
+        except (IndexError, TypeError):
+            self._bad_reference("getReal", vrs)
+            return [math.nan] * len(vrs)
 
     def set_real(self, vrs, values):
         store = self.values
-        for vr, value in zip(vrs, values):
-            store[vr] = value
+        try:
+            for vr, value in zip(vrs, values):
+                store[vr] = value
+        except (IndexError, TypeError):
+            self._bad_reference("setReal", vrs)
         if self.feedthrough:
             self.outputs_stale = True
 

@@ -17,11 +17,14 @@ A cycle of direct feedthrough (algebraic loop) is reported before the run.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import math
 import os
 import shutil
+import signal
 import sys
+import threading
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -35,6 +38,7 @@ __all__ = ["Simulation", "SimulationResult", "simulate", "parse_override", "DEFA
 
 DEFAULT_STEP_SIZE = 1e-3
 FLUSH_ROWS = 1000
+MAX_STEPS = 10 ** 10   # communication steps per run (at ~10 us per step: more than a day)
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 
@@ -134,9 +138,55 @@ class _Comp:
         self.get_real = f["fmi2GetReal"]
         self.set_real = f["fmi2SetReal"]
         self.do_step = f["fmi2DoStep"]
+        self.failed = 0     # worst status of a failed call since the last successful reset: 3 error, 4 fatal
+
+
+def _safe_folder_name(name: str) -> str:
+    return "".join(ch if ch.isascii() and (ch.isalnum() or ch in "_-") else "_" for ch in name)[:64]
+
+
+# Ctrl-C during a run. A Python FMU (pythonfmu) runs its code in our interpreter, so a
+# KeyboardInterrupt raised at an arbitrary point lands inside an FMU's doStep/setReal/getReal
+# half the time: pythonfmu turns it into fmi2Fatal and the run ends as an FMU failure, or the
+# process aborts. So the first SIGINT only sets this flag; the writers check it after each
+# block of rows (a safe point between FMI calls, outside the hot loop) and raise
+# KeyboardInterrupt there, with every row so far flushed. A second SIGINT interrupts at once.
+_SIGINT_PENDING = [False]
+
+
+def _check_interrupt():
+    if _SIGINT_PENDING[0]:
+        _SIGINT_PENDING[0] = False
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _deferred_sigint():
+    if (threading.current_thread() is not threading.main_thread()
+            or signal.getsignal(signal.SIGINT) is not signal.default_int_handler):
+        yield   # e.g. sweep workers (SIGINT ignored) or a host with its own handler
+        return
+
+    def handler(signum, frame):
+        if _SIGINT_PENDING[0]:
+            raise KeyboardInterrupt
+        _SIGINT_PENDING[0] = True
+
+    _SIGINT_PENDING[0] = False
+    signal.signal(signal.SIGINT, handler)
+    try:
+        yield
+        _check_interrupt()   # a Ctrl-C during the last block
+    finally:
+        signal.signal(signal.SIGINT, signal.default_int_handler)
+        _SIGINT_PENDING[0] = False
 
 
 def _status_error(comp, func, status, t):
+    # remembered for the clean-up: after fmi2Error the FMU may only be reset or freed,
+    # after fmi2Fatal not called at all (FMI 2.0, section 2.1.3)
+    if status >= 3 and status > comp.failed:
+        comp.failed = status
     label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
     reason = comp.log.take_error()
     return FtlmError(f"component {comp.name}: {func} returned {label} at t = {t:.9g} s"
@@ -164,8 +214,9 @@ class Simulation:
 
     # -- construction ----------------------------------------------------------------------
     def _setup(self, signals):
-        from fmpy import extract
         from fmpy.fmi2 import FMU2Slave
+
+        from .package import safe_extract
 
         pkg = self.package
         for c in pkg.connections:
@@ -174,16 +225,21 @@ class Simulation:
                 raise FtlmError(f"connection {c}: only Real connections are supported by the master (got {t})")
         self._deps = {}
         order_names = list(pkg.components)
-        for name in order_names:
+        unzipdirs = {}
+        for i, name in enumerate(order_names):
             spec = pkg.components[name]
-            unzipdir = Path(extract(str(spec.fmu_path), unzipdir=str(pkg.root / ".fmus" / name)))
+            # our own safe_extract (limits, no traversal, no symlinks), not fmpy.extract; the
+            # folder is named by position (a component name is untrusted text: "../x")
+            unzipdir = pkg.root / ".fmus" / f"{i}_{_safe_folder_name(name)}"
+            safe_extract(spec.fmu_path, unzipdir)
+            unzipdirs[name] = unzipdir
             self._deps[name] = _read_dependencies(unzipdir, spec.model_description, f"component {name}")
         self._order = self._evaluation_order()
 
         for name in order_names:
             spec = pkg.components[name]
             md = spec.model_description
-            unzipdir = pkg.root / ".fmus" / name
+            unzipdir = unzipdirs[name]
             log = _Log(name)
             try:
                 fmu = FMU2Slave(guid=md.guid, unzipDirectory=str(unzipdir),
@@ -406,12 +462,20 @@ class Simulation:
         if not math.isfinite(t_end) or t_end <= t0:
             raise FtlmError(f"stop time {t_end!r} must be greater than the start time {t0!r}")
         n_steps = max(1, math.ceil((t_end - t0) / h - 1e-9))
+        if n_steps > MAX_STEPS:   # e.g. --step-size 1e-300: would never finish
+            raise FtlmError(f"step size {h!r} s over {t_end - t0:g} s is {n_steps:.3g} steps, "
+                            f"more than {MAX_STEPS:.0e}: choose a larger step size")
         values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
 
         wall0 = _time.perf_counter()
+        fatal = [c.name for c in self._comps if c.failed >= 4]
+        if fatal:
+            raise FtlmError(f"component {', '.join(fatal)}: returned fatal in an earlier run; "
+                            "the FMU cannot be used again (open a new Simulation)")
         if self._runs:
             for c in self._comps:
                 self._check(c, "fmi2Reset", c.fmu.reset, t0)
+                c.failed = 0
         self._runs += 1
         for c in self._comps:
             try:
@@ -436,13 +500,16 @@ class Simulation:
         show = progress and sys.stderr.isatty()
         ok = False
         try:
-            self._loop(t0, t_end, h, n_steps, writer, show)
+            with _deferred_sigint():
+                self._loop(t0, t_end, h, n_steps, writer, show)
             ok = True
         finally:
             if show:
                 sys.stderr.write("\n")
             writer.close(ok)
             for c in self._comps:
+                if c.failed:   # after fmi2Error / fmi2Fatal, fmi2Terminate is not allowed
+                    continue
                 try:
                     c.fmu.terminate()
                 except Exception:
@@ -529,10 +596,11 @@ class Simulation:
 
     def close(self):
         for c in getattr(self, "_comps", []):
-            try:
-                c.fmu.freeInstance()  # fmpy also unloads the library here: once is all
-            except Exception:
-                pass
+            if c.failed < 4:   # after fmi2Fatal no FMI function may be called, not even this one
+                try:
+                    c.fmu.freeInstance()  # fmpy also unloads the library here: once is all
+                except Exception:
+                    pass
             c.log.close()
         self._comps = []
         if self._own_package and getattr(self, "package", None) is not None:
@@ -607,6 +675,7 @@ class _MemoryWriter:
         if self._n == len(self._block):
             self._blocks.append(self._layout.select(self._block, self._n))
             self._n = 0
+            _check_interrupt()
 
     def close(self, ok):
         pass
@@ -655,6 +724,7 @@ class _CsvWriter:
         self.rows += 1
         if self._n == len(self._block):
             self._flush()
+            _check_interrupt()
 
     def _flush(self):
         if self._n:

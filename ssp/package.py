@@ -11,6 +11,7 @@ import shutil
 import stat
 import tempfile
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 from urllib.parse import unquote, urlparse
@@ -19,10 +20,14 @@ from .errors import FtlmError
 from .schema import NS, parse_xml, validate
 
 __all__ = ["Connector", "Component", "Connection", "Parameter", "ParameterSet", "SSPPackage",
-           "open_ssp", "read_ssv", "safe_extract", "MAX_UNPACKED_BYTES"]
+           "open_ssp", "read_ssv", "safe_extract", "check_fmu", "check_members", "MAX_UNPACKED_BYTES",
+           "MAX_MEMBERS", "MAX_MEMBER_BYTES", "MAX_RATIO"]
 
-MAX_UNPACKED_BYTES = 2 * 1024 ** 3   # total size limit for an extracted package
-MAX_MEMBERS = 10000
+MAX_UNPACKED_BYTES = 2 * 1024 ** 3   # total size limit for an extracted package (or FMU)
+MAX_MEMBERS = 10000                  # members per zip
+MAX_MEMBER_BYTES = 1024 ** 3         # unpacked size of one member
+MAX_RATIO = 200                      # unpacked / compressed size of one member ...
+RATIO_CHECK_BYTES = 1024 ** 2        # ... checked for members larger than this (small XML compresses well)
 _TYPES = ("Real", "Integer", "Boolean", "String", "Enumeration", "Binary")
 
 
@@ -76,50 +81,117 @@ def _file_error(where, msg):
     return FtlmError(f"{where}: {msg}")
 
 
+def _zip_error(archive, e) -> FtlmError:
+    return FtlmError(f"{archive}: corrupt or unsupported zip member: {type(e).__name__}: {e}")
+
+
+# What reading a damaged or hostile zip member can raise (bad CRC, bad deflate data,
+# truncated file, unsupported compression, encryption): all reported as one FtlmError.
+_ZIP_READ_ERRORS = (zipfile.BadZipFile, zlib.error, EOFError, OSError, NotImplementedError, RuntimeError)
+
+
+def check_members(zf: zipfile.ZipFile, archive, max_bytes: int = MAX_UNPACKED_BYTES) -> list[zipfile.ZipInfo]:
+    """The members of an open zip, after rejecting traversal, absolute paths, symlinks,
+    duplicates, too many members, members over MAX_MEMBER_BYTES, a compression ratio
+    over MAX_RATIO (zip bomb) and a total over ``max_bytes``. Nothing is extracted."""
+    infos = zf.infolist()
+    if len(infos) > MAX_MEMBERS:
+        raise FtlmError(f"{archive}: too many members ({len(infos)} > {MAX_MEMBERS})")
+    seen = set()
+    total = 0
+    for info in infos:
+        name = info.filename
+        if "\\" in name or name.startswith("/") or (len(name) > 1 and name[1] == ":"):
+            raise FtlmError(f"{archive}: member {name!r}: absolute or non-POSIX path rejected")
+        if "\0" in name:
+            raise FtlmError(f"{archive}: member {name!r}: NUL in the name rejected")
+        parts = PurePosixPath(name).parts
+        if any(p == ".." for p in parts):
+            raise FtlmError(f"{archive}: member {name!r}: path traversal rejected")
+        mode = info.external_attr >> 16
+        if stat.S_ISLNK(mode):
+            raise FtlmError(f"{archive}: member {name!r}: symbolic links are not allowed")
+        key = "/".join(parts).rstrip("/").lower()
+        if key in seen:
+            raise FtlmError(f"{archive}: duplicate member {name!r}")
+        seen.add(key)
+        if info.file_size > MAX_MEMBER_BYTES:
+            raise FtlmError(f"{archive}: member {name!r}: unpacked size {info.file_size} bytes exceeds the "
+                            f"limit of {MAX_MEMBER_BYTES} bytes")
+        if info.file_size > RATIO_CHECK_BYTES and info.file_size > MAX_RATIO * max(info.compress_size, 1):
+            raise FtlmError(f"{archive}: member {name!r}: compression ratio "
+                            f"{info.file_size / max(info.compress_size, 1):.0f}:1 exceeds {MAX_RATIO}:1 "
+                            "(zip bomb?)")
+        total += info.file_size
+        if total > max_bytes:
+            raise FtlmError(f"{archive}: unpacked size exceeds {max_bytes} bytes")
+    return infos
+
+
+def read_member(zf: zipfile.ZipFile, archive, name: str, limit: int = MAX_MEMBER_BYTES) -> bytes:
+    """One member's bytes (at most ``limit``, whatever its header says); FtlmError if damaged."""
+    try:
+        with zf.open(name) as src:
+            data = src.read(limit + 1)
+    except KeyError:
+        raise FtlmError(f"{archive}: no {name} in the archive") from None
+    except _ZIP_READ_ERRORS as e:
+        raise _zip_error(archive, e) from None
+    if len(data) > limit:
+        raise FtlmError(f"{archive}: member {name!r} larger than {limit} bytes")
+    return data
+
+
 def safe_extract(archive: Path, dest: Path, max_bytes: int = MAX_UNPACKED_BYTES) -> None:
-    """Extract a zip, rejecting traversal, absolute paths, symlinks, duplicates, bombs."""
+    """Extract a zip, rejecting traversal, absolute paths, symlinks, duplicates, bombs.
+
+    Used for the SSP and for every FMU in it (ssp.master), instead of
+    fmpy.extract, which checks only for backslashes, drive letters and a
+    leading slash and has no size limit.  The caller removes ``dest``
+    (also on error).
+    """
     try:
         zf = zipfile.ZipFile(archive)
     except (zipfile.BadZipFile, OSError) as e:
-        raise FtlmError(f"{archive}: not a valid SSP (zip) file: {e}") from None
+        raise FtlmError(f"{archive}: not a valid zip file: {e}") from None
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    root = dest.resolve()
     with zf:
-        infos = zf.infolist()
-        if len(infos) > MAX_MEMBERS:
-            raise FtlmError(f"{archive}: too many members ({len(infos)})")
-        seen = set()
-        total = 0
-        for info in infos:
-            name = info.filename
-            if "\\" in name or name.startswith("/") or (len(name) > 1 and name[1] == ":"):
-                raise FtlmError(f"{archive}: member {name!r}: absolute or non-POSIX path rejected")
-            parts = PurePosixPath(name).parts
-            if any(p == ".." for p in parts):
-                raise FtlmError(f"{archive}: member {name!r}: path traversal rejected")
-            mode = info.external_attr >> 16
-            if stat.S_ISLNK(mode):
-                raise FtlmError(f"{archive}: member {name!r}: symbolic links are not allowed")
-            key = "/".join(parts).rstrip("/").lower()
-            if key in seen:
-                raise FtlmError(f"{archive}: duplicate member {name!r}")
-            seen.add(key)
-            total += info.file_size
-            if total > max_bytes:
-                raise FtlmError(f"{archive}: unpacked size exceeds {max_bytes} bytes")
+        infos = check_members(zf, archive, max_bytes)
         for info in infos:
             target = dest.joinpath(*PurePosixPath(info.filename).parts)
-            if not target.resolve().is_relative_to(dest.resolve()):
+            if not target.resolve().is_relative_to(root):
                 raise FtlmError(f"{archive}: member {info.filename!r}: path escapes the package")
             if info.is_dir():
                 target.mkdir(parents=True, exist_ok=True)
                 continue
             target.parent.mkdir(parents=True, exist_ok=True)
             written = 0
-            with zf.open(info) as src, open(target, "wb") as out:
-                while chunk := src.read(1 << 20):
-                    written += len(chunk)
-                    if written > info.file_size:
-                        raise FtlmError(f"{archive}: member {info.filename!r} larger than declared")
-                    out.write(chunk)
+            try:
+                with zf.open(info) as src, open(target, "wb") as out:
+                    while chunk := src.read(1 << 20):
+                        written += len(chunk)
+                        if written > info.file_size:
+                            raise FtlmError(f"{archive}: member {info.filename!r} larger than declared")
+                        out.write(chunk)
+            except FtlmError:
+                raise
+            except _ZIP_READ_ERRORS as e:
+                raise _zip_error(archive, e) from None
+
+
+def check_fmu(fmu: Path, where: str) -> None:
+    """Vet an FMU zip before fmpy reads it: member checks as for the SSP, and its
+    modelDescription.xml parsed with the hardened parser (no DOCTYPE, no entities)."""
+    try:
+        zf = zipfile.ZipFile(fmu)
+    except (zipfile.BadZipFile, OSError) as e:
+        raise FtlmError(f"{where}: {fmu.name} is not a valid FMU (zip) file: {e}") from None
+    with zf:
+        check_members(zf, f"{where}: {fmu.name}")
+        data = read_member(zf, f"{where}: {fmu.name}", "modelDescription.xml")
+    parse_xml(data, f"{where}: {fmu.name}:modelDescription.xml")
 
 
 def _convert(vtype: str, literal: str | None, where: str):
@@ -244,6 +316,7 @@ class SSPPackage:
             if ctype != "application/x-fmu-sharedlibrary":
                 raise FtlmError(f"{cw}: component type {ctype!r} not supported (FMUs only)")
             fmu = _resolve_uri(self.root, self.root, c.get("source"), cw)
+            check_fmu(fmu, cw)
             try:
                 md = read_model_description(str(fmu), validate=False)
             except Exception as e:

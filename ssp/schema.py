@@ -52,25 +52,29 @@ def _parser() -> etree.XMLParser:
     )
 
 
+def _syntax_error(name: str, data: bytes, e) -> FtlmError:
+    # libxml2 may stop at a DOCTYPE's entities (e.g. "billion laughs": maximum entity
+    # amplification exceeded) before we could look at the DOCTYPE: say why it is refused
+    if b"<!DOCTYPE" in data or b"<!ENTITY" in data:
+        return FtlmError(f"{name}: DOCTYPE declarations are not allowed in SSP files ({e})")
+    return FtlmError(f"{name}: not well-formed XML: {e}")
+
+
 def parse_xml(source: Source, what: str | None = None) -> etree._ElementTree:
     """Parse XML from bytes or a path with a hardened parser; FtlmError on failure."""
     if isinstance(source, (bytes, bytearray)):
         name = what or "<bytes>"
-        try:
-            root = etree.fromstring(bytes(source), _parser())
-        except etree.XMLSyntaxError as e:
-            raise FtlmError(f"{name}: not well-formed XML: {e}") from None
-        tree = root.getroottree()
+        data = bytes(source)
     else:
         name = what or str(source)
         try:
             data = Path(source).read_bytes()
         except OSError as e:
             raise FtlmError(f"{name}: cannot read: {e.strerror or e}") from None
-        try:
-            tree = etree.fromstring(data, _parser()).getroottree()
-        except etree.XMLSyntaxError as e:
-            raise FtlmError(f"{name}: not well-formed XML: {e}") from None
+    try:
+        tree = etree.fromstring(data, _parser()).getroottree()
+    except (etree.XMLSyntaxError, ValueError) as e:   # ValueError: e.g. an encoding declaration lxml refuses
+        raise _syntax_error(name, data, e) from None
     if tree.docinfo.doctype:
         raise FtlmError(f"{name}: DOCTYPE declarations are not allowed in SSP files")
     return tree

@@ -188,3 +188,60 @@ def ssv(name: str, values: dict[str, float]) -> bytes:
     params = "".join(f'<ssv:Parameter name="{k}"><ssv:Real value="{v!r}"/></ssv:Parameter>' for k, v in values.items())
     return (f'<?xml version="1.0" encoding="UTF-8"?><ssv:ParameterSet {NSDECL} version="1.0" name="{name}">'
             f"<ssv:Parameters>{params}</ssv:Parameters></ssv:ParameterSet>").encode()
+
+
+# -- fault-injection FMUs (tests/test_reliability_*.py): built on demand, not by test_fmus ----------
+FAULT_SOURCES = {
+    # y = t. From t >= at on, mode 1 calls os._exit(3), mode 2 sends SIGKILL to its own process,
+    # mode 3 hangs (sleeps), mode 0 is harmless. Kills the *host* process: run it in a worker.
+    "Crasher": """
+        import os, signal, time
+        from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
+        class Crasher(Fmi2Slave):
+            def __init__(self, **kw):
+                super().__init__(**kw)
+                self.mode = 0.0; self.at = 0.0; self.y = 0.0
+                self.register_variable(Real("mode", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable))
+                self.register_variable(Real("at", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable))
+                self.register_variable(Real("y", causality=Fmi2Causality.output))
+            def do_step(self, t, h):
+                if self.mode and t >= self.at:
+                    if self.mode == 1:
+                        os._exit(3)
+                    if self.mode == 2:
+                        os.kill(os.getpid(), signal.SIGKILL)
+                    if self.mode == 3:
+                        time.sleep(3600)
+                self.y = t + h
+                return True
+    """,
+}
+
+
+def build_fault_fmu(name: str, out_dir: Path) -> Path:
+    """Build one FAULT_SOURCES FMU into ``out_dir`` (with units and dependencies declared)."""
+    from pythonfmu.builder import FmuBuilder
+
+    out_dir = Path(out_dir)
+    script = out_dir / "src" / f"{name}.py"
+    script.parent.mkdir(parents=True, exist_ok=True)
+    script.write_text(textwrap.dedent(FAULT_SOURCES[name]))
+    path = Path(FmuBuilder.build_FMU(script, dest=out_dir))
+    patch_model_description(path, {"y": ""}, {"y": "m"})
+    return path
+
+
+def add_component(ssp: Path, out: Path, name: str, fmu: Path, connectors: str) -> Path:
+    """A copy of ``ssp`` with one more, unconnected component ``name`` (``connectors``: SSD XML)."""
+    with zipfile.ZipFile(ssp) as zf:
+        members = {i.filename: zf.read(i.filename) for i in zf.infolist()}
+    ssd = members["SystemStructure.ssd"].decode()
+    element = (f'<ssd:Component name="{name}" type="application/x-fmu-sharedlibrary" '
+               f'source="resources/{fmu.name}"><ssd:Connectors>{connectors}</ssd:Connectors></ssd:Component>')
+    ssd = ssd.replace("<ssd:Elements>", "<ssd:Elements>" + element, 1)
+    members["SystemStructure.ssd"] = ssd.encode()
+    members[f"resources/{fmu.name}"] = Path(fmu).read_bytes()
+    with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as zf:
+        for member, data in members.items():
+            zf.writestr(member, data)
+    return out

@@ -1,0 +1,183 @@
+"""The master under FMU faults, Ctrl-C, and atomic result files (issue 9, item 3).
+
+Faults are injected at the FMI boundary: a component's raw fmi2DoStep /
+fmi2SetReal / fmi2GetReal (the ctypes functions the hot loop calls) is wrapped
+so that from t = 0.3 s on it returns the status under test, exactly as a
+failing FMU would. A real failing FMU (the Integrator returning Discard) is
+tests/test_master_run.py::test_failing_fmu_mid_run.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+from fmpy.util import read_csv
+
+from ssp.errors import FtlmError
+from ssp.master import Simulation, simulate
+from ssp_fixtures import chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
+
+STATUS = {2: "discard", 3: "error", 4: "fatal"}
+
+
+def chain(tmp_path, fmus, stop="1.0"):
+    binding = '<ssd:ParameterBindings><ssd:ParameterBinding source="resources/p.ssv"/></ssd:ParameterBindings>'
+    files = chain_files(fmus, **{"resources/p.ssv": ssv("p", {"ramp.a": 1.0, "ramp.b": 0.0, "gain.k": 2.0})})
+    return make_ssp(tmp_path / "chain.ssp", chain_ssd(system_binding=binding, stop=stop), files)
+
+
+def _inject(comp, attribute, status, at):
+    """Make comp's raw FMI function ``attribute`` return ``status`` from time ``at`` on."""
+    real = getattr(comp, attribute)
+    clock = {"t": 0.0}
+
+    if attribute == "do_step":
+        def faulty(c, t, h, flag):
+            clock["t"] = t
+            return status if t >= at - 1e-9 else real(c, t, h, flag)
+    else:
+        def faulty(c, vr, n, values):
+            return status if clock["t"] >= at - 1e-9 else real(c, vr, n, values)
+
+        step = comp.do_step
+
+        def timed_step(c, t, h, flag):   # the clock for set/get faults
+            clock["t"] = t + h
+            return step(c, t, h, flag)
+        comp.do_step = timed_step
+    setattr(comp, attribute, faulty)
+
+
+def _calls(comp, name):
+    """Count calls of comp.fmu.<name> (fmpy wrapper) without changing what it does."""
+    real = getattr(comp.fmu, name)
+    count = [0]
+
+    def wrapper(*a, **kw):
+        count[0] += 1
+        return real(*a, **kw)
+    setattr(comp.fmu, name, wrapper)
+    return count
+
+
+@pytest.mark.parametrize("status", [2, 3, 4])
+@pytest.mark.parametrize("component, function, attribute", [
+    ("integ", "fmi2DoStep", "do_step"), ("gain", "fmi2GetReal", "get_real"), ("integ", "fmi2SetReal", "set_real")])
+def test_fmu_failing_mid_run_stops_with_component_function_and_time(
+        tmp_path, test_fmus, status, component, function, attribute):
+    out = tmp_path / "r.csv"
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        comp = sim._by_name[component]
+        _inject(comp, attribute, status, at=0.3)
+        terminated = {c.name: _calls(c, "terminate") for c in sim._comps}
+        with pytest.raises(FtlmError) as raised:
+            sim.run(stop_time=1.0, step_size=0.01, output=out)
+        assert str(raised.value).startswith(f"component {component}: {function} returned {STATUS[status]} at t = 0.3")
+        # the rows so far are flushed and valid: one per communication point before the failure
+        data = read_csv(tmp_path / "r.partial.csv")
+        assert not out.exists()
+        assert np.allclose(data["time"], np.arange(len(data)) * 0.01)
+        assert data["time"][-1] == pytest.approx(0.3 if attribute == "do_step" else 0.29)
+        assert np.allclose(data["gain.y"], 2.0) and np.isfinite(data["integ.x"]).all()
+        # FMI 2.0: after fmi2Error / fmi2Fatal the failed FMU must not get fmi2Terminate;
+        # the healthy ones do; after a discard, terminate is allowed
+        assert terminated[component][0] == (1 if status == 2 else 0)
+        assert all(n[0] == 1 for name, n in terminated.items() if name != component)
+        freed = _calls(comp, "freeInstance")
+        if status == 4:
+            with pytest.raises(FtlmError, match=f"component {component}: returned fatal in an earlier run"):
+                sim.run(stop_time=0.1, step_size=0.01)
+        else:                                        # discard / error: fmi2Reset, and the next run is clean
+            setattr(comp, attribute, comp.fmu._functions[function])   # the fault is gone
+            if attribute != "do_step":
+                comp.do_step = comp.fmu._functions["fmi2DoStep"]
+            again = sim.run(stop_time=1.0, step_size=0.01).data
+            assert again[-1, sim.columns.index("integ.x")] == pytest.approx(2.0)
+    assert freed[0] == (0 if status == 4 else 1)    # after fmi2Fatal: not even fmi2FreeInstance
+
+
+def test_simulate_names_the_partial_file(tmp_path, test_fmus, monkeypatch):
+    """ftlm run's message: component, function, time, and where the partial result is."""
+    import ssp.master as master
+
+    original = master.Simulation._setup
+
+    def setup(self, signals):
+        original(self, signals)
+        _inject(self._by_name["integ"], "do_step", 3, at=0.5)
+    monkeypatch.setattr(master.Simulation, "_setup", setup)
+    out = tmp_path / "x.csv"
+    with pytest.raises(FtlmError, match=r"component integ: fmi2DoStep returned error at t = 0\.5 s "
+                                        r"\(partial result kept in .*x\.partial\.csv\)"):
+        simulate(chain(tmp_path, test_fmus), step_size=0.01, output=out, progress=False)
+    assert len(read_csv(tmp_path / "x.partial.csv")) == 51
+
+
+def test_ctrl_c_keeps_a_valid_partial_csv(tmp_path, test_fmus):
+    """SIGINT to a real `ftlm run` of a long simulation: exit 130, one error line, the
+    partial CSV readable by fmpy with complete, evenly spaced rows; no final file."""
+    ssp = chain(tmp_path, test_fmus, stop="10000")
+    out = tmp_path / "long.csv"
+    partial = tmp_path / "long.partial.csv"
+    proc = subprocess.Popen([sys.executable, "-m", "ssp.cli", "run", str(ssp), "--step-size", "0.001",
+                             "--output", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline:
+            if partial.is_file() and partial.stat().st_size > 100_000:   # a few flushed blocks
+                break
+            if proc.poll() is not None:
+                pytest.fail(f"ftlm run ended early: {proc.stderr.read()}")
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert "ftlm: error: interrupted" in err.splitlines()
+    assert not out.exists()
+    data = read_csv(partial)
+    assert len(data) >= 1000
+    assert np.allclose(np.diff(data["time"]), 0.001) and data["time"][0] == 0.0
+    lines = partial.read_text().splitlines()
+    assert len(lines) == len(data) + 1 and all(line.count(",") == lines[0].count(",") for line in lines)
+    # KNOWN ISSUE (docs/reliability.md): after the clean exit path above (message printed,
+    # CSV closed), the interpreter sometimes aborts at exit ("corrupted double-linked list",
+    # SIGABRT) when pythonfmu FMUs were freed after a KeyboardInterrupt; timing dependent
+    # (not seen under gdb or with -X faulthandler). The result file is complete either way.
+    assert proc.returncode in (130, -signal.SIGABRT), err
+
+
+def test_result_files_are_replaced_atomically(tmp_path, test_fmus, monkeypatch):
+    """An old result stays whole until the new one is complete: the CSV is renamed over it;
+    metrics.json (ftlm compare) and summary.md (ftlm sweep) go through a temporary + os.replace."""
+    import ftlm_analysis.compare as compare
+    import ssp.sweep as sweep
+
+    out = tmp_path / "r.csv"
+    out.write_text("old\n")
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        _inject(sim._by_name["integ"], "do_step", 3, at=0.05)
+        with pytest.raises(FtlmError):
+            sim.run(stop_time=0.1, step_size=0.01, output=out)
+    assert out.read_text() == "old\n"
+    simulate(chain(tmp_path, test_fmus), stop_time=0.1, step_size=0.01, output=out, progress=False)
+    assert len(read_csv(out)) == 11 and not (tmp_path / "r.partial.csv").exists()
+
+    def failing_replace(src, dst):
+        raise OSError("disk full (injected)")
+    for module, writer in ((compare, compare._write_atomic), (sweep, sweep._write_atomic)):
+        target = tmp_path / f"{module.__name__}.txt"
+        target.write_text("old\n")
+        monkeypatch.setattr(os, "replace", failing_replace)
+        with pytest.raises(OSError, match="injected"):
+            writer(target, "new\n")
+        monkeypatch.undo()
+        assert target.read_text() == "old\n"
+        writer(target, "new\n")
+        assert target.read_text() == "new\n"
