@@ -25,10 +25,11 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 
 import numpy as np
+
+from ssp.atomic import write_text
 
 from . import paper
 from .figures import write_figures
@@ -92,8 +93,8 @@ def run(args) -> int:
 
     targets = evaluate_targets(args.scenario, metrics)
     document = {"scenario": args.scenario, "controllers": metrics, "targets": targets}
-    _write_atomic(out_dir / "metrics.json", json.dumps(document, indent=2, allow_nan=False) + "\n")
-    _write_atomic(out_dir / "metrics.md",
+    write_text(out_dir / "metrics.json", json.dumps(document, indent=2, allow_nan=False) + "\n")
+    write_text(out_dir / "metrics.md",
                   metrics_table(args.scenario, title, metrics, claims) + "\n" + targets_table(targets))
     figures = write_figures(runs, out_dir, f" ({title})")
     _say(args, f"wrote {out_dir / 'metrics.json'}, {out_dir / 'metrics.md'} and {len(figures)} figures")
@@ -245,10 +246,6 @@ def _fmt(value) -> str:
     return f"{value:.4g}"
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    temporary = path.with_name(path.name + ".tmp")
-    temporary.write_text(text)
-    os.replace(temporary, path)
 
 
 def _say(args, text: str) -> None:

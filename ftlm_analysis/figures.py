@@ -5,6 +5,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ssp.atomic import replacing
+
 from .metrics import DEG
 
 # file name, title, y label, what to plot per run: run -> (2, n) array in plotted units
@@ -52,7 +54,8 @@ def write_figures(runs: dict[str, dict], out_dir: Path, title_suffix: str = "") 
         fig.suptitle(title + title_suffix)
         fig.tight_layout()
         path = Path(out_dir) / filename
-        fig.savefig(path, dpi=110)
+        with replacing(path) as temporary:
+            fig.savefig(temporary, dpi=110)
         plt.close(fig)
         paths.append(path)
     return paths

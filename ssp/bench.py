@@ -36,6 +36,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from .atomic import write_text
+
 __all__ = ["run_bench", "add_arguments", "run", "main", "TARGETS"]
 
 SYSTEMS = {"fixed_time": "FTLM.ssp", "psf": "FTLM_PSF.ssp"}
@@ -91,11 +93,16 @@ def _case_ftlm(spec):
 
 
 # fmpy and libcosim couple the FMUs with a one-step delay (each FMU steps on the inputs of
-# the previous communication point); with that delay the fixed-time loop reaches the barrier
-# |f1| = k_b at about t = 12 s and the controller (barrier_guard = 0, the default) refuses
-# the step. For the timing comparison these two tools run with barrier_guard = 1 (saturated
-# barrier, same per-step work), set through each tool's own API.
+# the previous communication point). The paper's fixed-time law at 1 kHz is close to its
+# discrete-time stability limit, and with that extra delay its loop diverges (measured:
+# between 2 and 5 s under fmpy, which also starts every connector at 0; after 12-15 s under
+# libcosim), with barrier_guard = 1 (the saturated barrier) as well. So for the fixed-time
+# system these two tools are timed over the first FOREIGN_STOP_TIME seconds, with
+# barrier_guard = 1 (same per-step work), and compared with `ftlm run` over the same span;
+# the PSF loop runs the full time.
 FOREIGN_OVERRIDES = {"fixed_time": {"controller.barrier_guard": 1}, "psf": {}}
+FOREIGN_STOP_TIME = {"fixed_time": 2.0}
+FOREIGN_TOOLS = ("fmpy", "libcosim")
 
 
 def _case_fmpy(spec):
@@ -344,32 +351,14 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
             ssp = ssp_dir / ssp_name
             sysres = {"ssp": str(ssp), "tools": {}}
             result["systems"][system] = sysres
+            short = min(stop_time, FOREIGN_STOP_TIME.get(system, stop_time))
             for tool in tools:
-                walls, runs, errors = [], [], []
-                for rep in range(repeats):
-                    spec = {"case": tool, "system": system, "ssp": str(ssp), "stop_time": stop_time,
-                            "step_size": step_size, "tmp": str(tmp)}
-                    if tool == "floor" and rep == 0:
-                        spec["trajectory"] = str(tmp / f"traj_{system}.npz")
-                    log(f"ftlm bench: {SYSTEM_LABEL[system]:10s} {TOOL_LABEL[tool]:38s} run {rep + 1}/{repeats} ...")
-                    r = _spawn(spec, timeout)
-                    if "error" in r:
-                        errors.append(r["error"])
-                        log(f"ftlm bench:   failed: {r['error']}")
-                        break
-                    walls.append(r["wall_s"])
-                    if "run_s" in r:
-                        runs.append(r["run_s"])
-                    log(f"ftlm bench:   {r['wall_s']:.3f} s wall")
-                entry = {"wall_s": walls, "median_wall_s": statistics.median(walls) if walls else None}
-                if runs:
-                    entry["run_s"] = runs
-                    entry["median_run_s"] = statistics.median(runs)
-                if errors:
-                    entry["error"] = errors[0]
-                if entry["median_wall_s"]:
-                    entry["realtime_factor"] = stop_time / entry["median_wall_s"]
-                sysres["tools"][tool] = entry
+                stop = short if tool in FOREIGN_TOOLS else stop_time
+                sysres["tools"][tool] = _measure(tool, system, ssp, stop, step_size, repeats, tmp, timeout, log)
+            if short < stop_time and any(t in tools for t in FOREIGN_TOOLS):
+                # the same span through our master, for the comparison with the foreign tools
+                sysres["ftlm_run_at_foreign_stop_time"] = _measure(
+                    "ftlm_run", system, ssp, short, step_size, repeats, tmp, timeout, log)
         # per-FMU latency (inputs from the floor trajectory of the matching system)
         for fmu in FMUS:
             system = "psf" if fmu == "PSFController" else "fixed_time"
@@ -395,10 +384,38 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
     result["ratios"] = _ratios(result)
     result["targets"] = _targets(result)
     result["elapsed_s"] = time.time() - started
-    (out_dir / "bench.json").write_text(json.dumps(result, indent=2) + "\n")
-    md = markdown(result)
-    (out_dir / "bench.md").write_text(md)
+    write_text(out_dir / "bench.json", json.dumps(result, indent=2) + "\n")
+    write_text(out_dir / "bench.md", markdown(result))
     return result
+
+
+def _measure(tool, system, ssp, stop_time, step_size, repeats, tmp, timeout, log) -> dict:
+    """Median over ``repeats`` fresh processes of one route on one system."""
+    walls, runs, errors = [], [], []
+    for rep in range(repeats):
+        spec = {"case": tool, "system": system, "ssp": str(ssp), "stop_time": stop_time,
+                "step_size": step_size, "tmp": str(tmp)}
+        if tool == "floor" and rep == 0:
+            spec["trajectory"] = str(Path(tmp) / f"traj_{system}.npz")
+        log(f"ftlm bench: {SYSTEM_LABEL[system]:10s} {TOOL_LABEL[tool]:38s} {stop_time:g} s, run {rep + 1}/{repeats} ...")
+        r = _spawn(spec, timeout)
+        if "error" in r:
+            errors.append(r["error"])
+            log(f"ftlm bench:   failed: {r['error']}")
+            break
+        walls.append(r["wall_s"])
+        if "run_s" in r:
+            runs.append(r["run_s"])
+        log(f"ftlm bench:   {r['wall_s']:.3f} s wall")
+    entry = {"stop_time": stop_time, "wall_s": walls, "median_wall_s": statistics.median(walls) if walls else None}
+    if runs:
+        entry["run_s"] = runs
+        entry["median_run_s"] = statistics.median(runs)
+    if errors:
+        entry["error"] = errors[0]
+    if entry["median_wall_s"]:
+        entry["realtime_factor"] = stop_time / entry["median_wall_s"]
+    return entry
 
 
 def _merge_latency(reps):
@@ -420,11 +437,14 @@ def _ratios(res) -> dict:
         r = {}
         base = t.get("ftlm_run")
         floor = t.get("floor")
+        # the foreign tools may have run a shorter span: compare them with ftlm run over it
+        short_base = (sr.get("ftlm_run_at_foreign_stop_time") or {}).get("median_wall_s")
         for k, v in t.items():
-            if v and floor:
+            if v and floor and k not in FOREIGN_TOOLS:
                 r[f"{k}_over_floor"] = v / floor
-            if v and base:
-                r[f"{k}_over_ftlm_run"] = v / base
+            reference = short_base if (k in FOREIGN_TOOLS and short_base) else base
+            if v and reference:
+                r[f"{k}_over_ftlm_run"] = v / reference
         out[system] = r
     return out
 
@@ -465,6 +485,8 @@ def markdown(res) -> str:
         "| route | fixed-time wall [s] | x real time | / floor | / ftlm run | PSF wall [s] | x real time | / floor | / ftlm run |",
         "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
+    shortened = {sy: sr["ftlm_run_at_foreign_stop_time"] for sy, sr in res["systems"].items()
+                 if sr.get("ftlm_run_at_foreign_stop_time")}
     for tool in s["tools"]:
         cells = [TOOL_LABEL[tool]]
         for system in SYSTEMS:
@@ -473,9 +495,15 @@ def markdown(res) -> str:
             if e.get("error"):
                 cells += ["failed", "-", "-", "-"]
                 continue
-            cells += [_fmt(e.get("median_wall_s")), _fmt(e.get("realtime_factor"), ".1f"),
+            span = "" if e.get("stop_time") == s["stop_time"] else f" ({e.get('stop_time'):g} s)"
+            cells += [_fmt(e.get("median_wall_s")) + span, _fmt(e.get("realtime_factor"), ".1f"),
                       _fmt(r.get(f"{tool}_over_floor"), ".2f"), _fmt(r.get(f"{tool}_over_ftlm_run"), ".2f")]
         lines.append("| " + " | ".join(cells) + " |")
+    for system, e in shortened.items():
+        lines += ["", f"{SYSTEM_LABEL[system]}: fmpy and libcosim couple the FMUs with a one-step delay, which "
+                  f"makes the paper's fixed-time loop diverge (after 2-5 s under fmpy); they are timed over the first "
+                  f"{e['stop_time']:g} s and compared with ftlm run over the same span: "
+                  f"{_fmt(e.get('median_wall_s'))} s wall."]
     lines += ["", "Stepping only (FMUs loaded): "
               + "; ".join(f"{SYSTEM_LABEL[sy]} {TOOL_LABEL[t]} {_fmt(e.get('median_run_s'))} s"
                           for sy, sr in res["systems"].items() for t, e in sr["tools"].items()

@@ -37,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing, write_bytes, write_text
 from .errors import FtlmError
 from .sweep_spec import RunSpec, SweepSpec, expand_runs, load_spec, validate_names
 
@@ -88,9 +89,7 @@ def _ssp_file(source) -> str:
     folder.mkdir(exist_ok=True)
     path = folder / f"{digest[:16]}-{name}"
     if not path.is_file():
-        tmp = path.with_suffix(".tmp")
-        tmp.write_bytes(blob)
-        os.replace(tmp, path)
+        write_bytes(path, blob)
     return str(path)
 
 
@@ -272,13 +271,11 @@ class ResultStore:
     def rewrite_csv(self, order):
         """Deduplicated, in spec order (atomic), then keep appending to it."""
         self._f.close()
-        tmp = self.csv.with_name("runs.csv.tmp")
-        with open(tmp, "w", newline="") as f:
+        with replacing(self.csv) as tmp, open(tmp, "w", newline="") as f:
             w = csv.writer(f)
             w.writerow(self.columns)
             for row in self.ordered(order):
                 w.writerow([_fmt(row.get(c)) for c in self.columns])
-        os.replace(tmp, self.csv)
         self._f = open(self.csv, "a", newline="")
         self._writer = csv.writer(self._f)
 
@@ -303,9 +300,8 @@ class ResultStore:
                 else:
                     arrays[c] = pa.array([None if v is None else str(v) for v in values], pa.string())
         table = pa.table(arrays)
-        tmp = self.parquet.with_name("runs.parquet.tmp")
-        pq.write_table(table, tmp)
-        os.replace(tmp, self.parquet)
+        with replacing(self.parquet) as tmp:
+            pq.write_table(table, tmp)
 
 
 def read_rows(folder) -> list[dict]:
@@ -610,17 +606,11 @@ def run_sweep(spec: SweepSpec, runs: list[RunSpec] | None = None, *, workers: in
     wall = time.perf_counter() - wall0
     rows = [row for row in store.ordered(order) if row["run_id"] in order]
     summary = spec.output / "summary.md"
-    _write_atomic(summary, summary_table(rows, title=spec.source))
+    write_text(summary, summary_table(rows, title=spec.source))
     plot = write_boxplots(rows, spec.output / "boxplots.png", title=spec.source)
     report = SweepReport(spec.output, len(runs), len(done_ids), progress.counts, wall, rows, summary, plot)
     report.startup = startup   # worker start-up (spawn, imports, FMU instantiation) before the first run
     return report
-
-
-def _write_atomic(path: Path, text: str):
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
 
 
 # =========================================================================================
@@ -705,9 +695,8 @@ def write_boxplots(rows: list[dict], path: Path, title: str = "sweep") -> Path |
     fig.suptitle(f"{title}: {len(ok)} ok runs (box per controller / joint)")
     fig.tight_layout()
     path = Path(path)
-    tmp = path.with_name(path.stem + ".tmp.png")
-    fig.savefig(tmp, dpi=90)
-    os.replace(tmp, path)
+    with replacing(path) as tmp:
+        fig.savefig(tmp, dpi=90)
     return path
 
 

@@ -22,11 +22,11 @@ eigenvalue of the plant's 4x4 mass matrix M(q) over psi = theta2 + alpha2 in
 from __future__ import annotations
 
 import math
-import os
 from pathlib import Path
 
 import numpy as np
 
+from .atomic import replacing, write_text
 from .errors import FtlmError
 from .sweep_spec import RunSpec, SweepSpec, run_id
 
@@ -187,9 +187,8 @@ def write_settling_outputs(rows, spec: SweepSpec, points: int) -> dict:
     ax.legend(fontsize=8)
     fig.tight_layout()
     figure = spec.output / "settling_time.png"
-    tmp = figure.with_name("settling_time.tmp.png")
-    fig.savefig(tmp, dpi=110)
-    os.replace(tmp, figure)
+    with replacing(figure) as tmp:
+        fig.savefig(tmp, dpi=110)
 
     md = [f"# Settling preset: {spec.parameter_set}", "",
           f"**Verdict:** {text}", "",
@@ -206,8 +205,6 @@ def write_settling_outputs(rows, spec: SweepSpec, points: int) -> dict:
             md.append(f"| {100 * f:.1f} | {CONTROLLERS.get(ctrl, ctrl)} | {status} | {status} | no |")
     md.append(f"\n![settling time](settling_time.png)\n")
     report = spec.output / "settling.md"
-    tmp = report.with_name("settling.md.tmp")
-    tmp.write_text("\n".join(md))
-    os.replace(tmp, report)
+    write_text(report, "\n".join(md))
     return {"verdict": text, "lines": lines, "figure": figure, "report": report, "T_max": bound.T_max,
             "analysis": a, "lambda_max_J": lam}
