@@ -155,10 +155,7 @@ def test_ctrl_c_keeps_a_valid_partial_csv(tmp_path, test_fmus):
 
 def test_result_files_are_replaced_atomically(tmp_path, test_fmus, monkeypatch):
     """An old result stays whole until the new one is complete: the CSV is renamed over it;
-    metrics.json (ftlm compare) and summary.md (ftlm sweep) go through a temporary + os.replace."""
-    import ftlm_analysis.compare as compare
-    import ssp.sweep as sweep
-
+    metrics.json (ftlm compare), summary.md (ftlm sweep) and the rest go through ssp.atomic."""
     out = tmp_path / "r.csv"
     out.write_text("old\n")
     with Simulation(chain(tmp_path, test_fmus)) as sim:
@@ -171,13 +168,16 @@ def test_result_files_are_replaced_atomically(tmp_path, test_fmus, monkeypatch):
 
     def failing_replace(src, dst):
         raise OSError("disk full (injected)")
-    for module, writer in ((compare, compare._write_atomic), (sweep, sweep._write_atomic)):
-        target = tmp_path / f"{module.__name__}.txt"
+    # metrics.json/md, sweep results, figures and bench files all go through ssp.atomic
+    from ssp import atomic
+    for writer in (atomic.write_text, lambda path, text: atomic.write_bytes(path, text.encode())):
+        target = tmp_path / "result.txt"
         target.write_text("old\n")
         monkeypatch.setattr(os, "replace", failing_replace)
         with pytest.raises(OSError, match="injected"):
             writer(target, "new\n")
         monkeypatch.undo()
         assert target.read_text() == "old\n"
+        assert not list(tmp_path.glob("result.tmp*"))  # the temporary file is removed
         writer(target, "new\n")
         assert target.read_text() == "new\n"
