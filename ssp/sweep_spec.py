@@ -33,6 +33,7 @@ samples does not change the draws already made.
 from __future__ import annotations
 
 import difflib
+import functools
 import hashlib
 import itertools
 import json
@@ -334,10 +335,26 @@ def _canonical(value):
     return value
 
 
+@functools.lru_cache(maxsize=None)
+def _file_digest(path: str, size: int, mtime_ns: int) -> str:
+    """sha256 of a file's bytes (cached per path, size and modification time)."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest() if hasattr(hashlib, "file_digest") \
+            else hashlib.sha256(f.read()).hexdigest()
+
+
+def ssp_digest(ssp: Path) -> str:
+    """The SSP file's content digest: a rebuilt model is a different model."""
+    stat = Path(ssp).stat()
+    return _file_digest(str(Path(ssp).resolve()), stat.st_size, stat.st_mtime_ns)
+
+
 def run_id(ssp: Path, spec: SweepSpec, overrides: dict, labels: dict | None = None) -> str:
-    """Stable id of a run: SSP file name, experiment, every value applied (16 hex digits)."""
+    """Stable id of a run: the SSP file (name and content), experiment, every value applied
+    (16 hex digits)."""
     doc = {
         "ssp": Path(ssp).name,
+        "ssp_sha256": ssp_digest(ssp),
         "parameter_set": spec.parameter_set,
         "stop_time": _canonical(spec.stop_time),
         "step_size": _canonical(spec.step_size),

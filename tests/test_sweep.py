@@ -89,8 +89,10 @@ def test_unknown_component_or_non_parameter_is_an_error_before_running(tmp_path,
         assert not (tmp_path / "out" / "runs.csv").exists()
 
 
-def test_draws_are_seeded_and_prefix_stable():
-    base = {"ssp": "x.ssp", "seed": 7, "grid": {"plant.Ks2": [2.0, 3.0]},
+def test_draws_are_seeded_and_prefix_stable(tmp_path):
+    ssp = tmp_path / "x.ssp"
+    ssp.write_bytes(b"model, first build")
+    base = {"ssp": str(ssp), "seed": 7, "grid": {"plant.Ks2": [2.0, 3.0]},
             "random": {"plant.b_r1": {"dist": "uniform", "low": 0.5, "high": 1.5},
                        "plant.m_payload": {"dist": "choice", "values": [0.0, 0.1, 0.2]},
                        "plant.substeps": {"dist": "randint", "low": 1, "high": 4}}}
@@ -108,6 +110,11 @@ def test_draws_are_seeded_and_prefix_stable():
         assert r.values["plant.m_payload"] in (0.0, 0.1, 0.2)
         assert isinstance(r.values["plant.substeps"], int) and 1 <= r.values["plant.substeps"] <= 4
     assert len({r.run_id for r in a}) == len(a)
+    # a rebuilt model (other bytes in the SSP) gets new run ids: no stale result is reused
+    ssp.write_bytes(b"model, second build")
+    rebuilt = expand_runs(parse_spec({**base, "samples": 3}))
+    assert [r.values for r in rebuilt] == [r.values for r in a]
+    assert not {r.run_id for r in rebuilt} & {r.run_id for r in a}
 
 
 # -- local pool -----------------------------------------------------------------------------
