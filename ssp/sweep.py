@@ -111,34 +111,6 @@ def _drop_simulation(key):
             pass
 
 
-def _fmu_logs():
-    """Every FMU log of this thread's Simulations.
-
-    fmpy's logger proxy keeps one logger per process, so an FMU's messages land
-    in the log of the most recently instantiated component, whichever
-    Simulation it belongs to (seen with two SSPs in one worker).  Before a run
-    all logs are cleared (a stale error would fail the next, innocent run at
-    initialization) and a failed run's reason is collected from all of them.
-    """
-    for sim in _sims().values():
-        for comp in getattr(sim, "_comps", []):
-            log = getattr(comp, "log", None)
-            if log is not None and hasattr(log, "errors"):
-                yield log
-
-
-def _clear_fmu_logs():
-    for log in _fmu_logs():
-        log.errors.clear()
-
-
-def _fmu_log_reason() -> str:
-    for log in _fmu_logs():
-        if log.errors:
-            return log.errors[-1]
-    return ""
-
-
 def warm(sources: dict) -> int:
     """Instantiate every SSP of the sweep in this worker; returns the worker's pid."""
     for key, source in sources.items():
@@ -159,7 +131,6 @@ def execute(task: dict, source) -> dict:
         if captured is not None:
             sys.stderr = captured
         sim = _simulation(key, source)
-        _clear_fmu_logs()
         result = sim.run(stop_time=task["stop_time"], step_size=task["step_size"],
                          parameter_set=task["parameter_set"], overrides=task["overrides"], output=None)
         data = result.data
@@ -184,10 +155,7 @@ def execute(task: dict, source) -> dict:
             out[f"{k}_1"], out[f"{k}_2"] = float(v1), float(v2)
         out["status"] = "ok"
     except FtlmError as e:
-        out["error"] = str(e)
-        reason = _fmu_log_reason()
-        if reason and reason not in out["error"]:
-            out["error"] += f" (FMU log: {' '.join(reason.split())})"
+        out["error"] = str(e)   # the master's message names the FMU's logged reason
         _drop_simulation(key)   # a failed run may leave the FMUs in an error state
     except Exception as e:      # noqa: BLE001 - a run must never take the sweep down
         out["error"] = " ".join(f"{type(e).__name__}: {e}".split())
