@@ -1,19 +1,14 @@
 """What the master does differently for an FMI 2.0 and an FMI 3.0 component.
 
-The stepping loop (ftlm_cosim.master) calls three raw functions per component
-with FMI 2.0's signatures: ``get_real(c, vrs, n, values)``,
-``set_real(c, vrs, n, values)``, ``do_step(c, t, h, noSetFMUStatePriorToCurrentPoint)``,
-every argument a ctypes object (``c_void_p``, ``c_size_t``, ``c_double``, ``c_int``).
-For FMI 2.0 they are fmi2GetReal, fmi2SetReal and fmi2DoStep themselves, as ctypes
-functions without argtypes (:func:`raw_fmi_function`: nothing converted per call); for
-FMI 3.0 they are closures over fmi3GetFloat64, fmi3SetFloat64 and fmi3DoStep,
-which take more arguments: the number of values (= the number of value
-references: connectors are scalars) and fmi3DoStep's four output flags,
-allocated once per component. The closures cost one Python call per FMI call.
+The stepping loop (ftlm_cosim/stepping.c) calls three FMI functions per component, by
+address: fmi2GetReal, fmi2SetReal, fmi2DoStep, or for FMI 3.0 fmi3GetFloat64,
+fmi3SetFloat64 (the number of values = the number of value references: connectors
+are scalars) and fmi3DoStep with its four output flags (:func:`raw_calls`).
 
 fmi3DoStep's ``terminateSimulation`` (an FMU asking the importer to stop) ends
-the run like an error, with the FMU's last logged error as the reason; our
-master never allows early return or event mode, so ``earlyReturn`` and
+the run like an error, with the FMU's last logged error as the reason (the loop
+reports it, the master logs "the FMU requested terminateSimulation at t = ...");
+our master never allows early return or event mode, so ``earlyReturn`` and
 ``eventHandlingNeeded`` stay false.
 """
 from __future__ import annotations
@@ -102,35 +97,20 @@ def instantiate(md, unzipdir, name, log):
     return fmu
 
 
-def raw_calls(fmu, version: int, log):
-    """(get_real, set_real, do_step) with FMI 2.0 signatures (see the module docstring)."""
+def raw_calls(fmu, version: int):
+    """(get_real, set_real, do_step): the FMU's own fmi2GetReal, fmi2SetReal, fmi2DoStep, or
+    fmi3GetFloat64, fmi3SetFloat64, fmi3DoStep, as ctypes function pointers with their C
+    prototypes (ftlm_cosim.stepping): the compiled loop calls them by address."""
+    from .stepping import (FMI2_DO_STEP, FMI2_GET_REAL, FMI2_SET_REAL, FMI3_DO_STEP, FMI3_GET_FLOAT64,
+                           FMI3_SET_FLOAT64, address)
+
     if version == 2:
-        # without fmpy's argtypes: with them ctypes converts every argument on every call
-        # (about half of the ~1.5 us a call costs); the loop passes ctypes objects instead
-        # (a Python float would be refused, a Python int would go in as a C int)
-        return tuple(raw_fmi_function(fmu.dll, name) for name in ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"))
-    f = fmu._functions
-    get_float64, set_float64, fmi3_do_step = f["fmi3GetFloat64"], f["fmi3SetFloat64"], f["fmi3DoStep"]
-    event, terminate, early = ctypes.c_bool(), ctypes.c_bool(), ctypes.c_bool()
-    last_time = ctypes.c_double()
-    flags = (ctypes.byref(event), ctypes.byref(terminate), ctypes.byref(early), ctypes.byref(last_time))
-
-    def get_real(component, vrs, n, values):
-        return get_float64(component, vrs, n, values, n)
-
-    def set_real(component, vrs, n, values):
-        return set_float64(component, vrs, n, values, n)
-
-    no_set_state = ctypes.c_bool(True)   # the master never sets an earlier state
-
-    def do_step(component, t, h, no_set_prior):
-        status = fmi3_do_step(component, t, h, no_set_state, *flags)
-        if terminate.value and status <= 1:
-            log.errors.append(f"the FMU requested terminateSimulation at t = {last_time.value!r}")
-            return 3
-        return status
-
-    return get_real, set_real, do_step
+        names, types = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep"), (FMI2_GET_REAL, FMI2_SET_REAL, FMI2_DO_STEP)
+    else:
+        names = ("fmi3GetFloat64", "fmi3SetFloat64", "fmi3DoStep")
+        types = (FMI3_GET_FLOAT64, FMI3_SET_FLOAT64, FMI3_DO_STEP)
+    # item access makes a new function object: fmpy's prototypes stay as they are
+    return tuple(prototype(address(fmu.dll[name])) for name, prototype in zip(names, types))
 
 
 def setup_and_enter_initialization(fmu, version: int, t0: float, t_end: float):

@@ -21,6 +21,9 @@ A cycle of direct feedthrough (algebraic loop) is reported before the run.
 ``coupling="jacobi"`` (``ftlm run --coupling jacobi``) steps the FMUs as libcosim and fmpy's
 simulate_ssp do instead: every FMU steps with the inputs exchanged after the previous step,
 then its outputs are read (a one-step delay through direct feedthrough; docs/ssp.md).
+
+The steps themselves run in one compiled loop (ftlm_cosim/stepping.c through
+ftlm_cosim.stepping), a block of rows per call; everything else is here.
 """
 
 from __future__ import annotations
@@ -196,8 +199,8 @@ class _Comp:
         self.unzipdir = unzipdir
         self.log = log
         self.fmi_version = fmi_version
-        # FMI 2.0 signatures for both versions (ftlm_cosim.fmi_binding)
-        self.get_real, self.set_real, self.do_step = raw_calls(fmu, fmi_version, log)
+        # the FMI functions the compiled loop calls, by address (ftlm_cosim.fmi_binding)
+        self.get_real, self.set_real, self.do_step = raw_calls(fmu, fmi_version)
         self.failed = 0     # worst status of a failed call since the last successful reset: 3 error, 4 fatal
 
 
@@ -271,6 +274,22 @@ def _status_error(comp, func, status, t):
                       + (f": {reason}" if reason else ""))
     error.time = t   # the communication point of the failed call (ftlm_batch records it)
     return error
+
+
+class _Progress:
+    """The progress line of an interactive run, at most every half second."""
+
+    def __init__(self, t0, t_end):
+        self.t0, self.t_end = t0, t_end
+        self.last = _time.monotonic()
+
+    def show(self, t):
+        now = _time.monotonic()
+        if now - self.last > 0.5:
+            self.last = now
+            span = self.t_end - self.t0
+            sys.stderr.write(f"\rftlm: t = {t:.3f} / {self.t_end:g} s ({100 * (t - self.t0) / span:3.0f} %)")
+            sys.stderr.flush()
 
 
 class Simulation:
@@ -453,26 +472,13 @@ class Simulation:
         self._Y = self._X[1:1 + ny]
         self._U = self._X[1 + ny:]
         self._nx = 1 + ny + nu
-        dbl_p = ctypes.POINTER(ctypes.c_double)
         for c in self._comps:
             var = c.spec.variables
             c.vr_out = (ctypes.c_uint * max(c.ny, 1))(*[var[n].valueReference for n in c.y_names])
-            c.y_ptr = ctypes.cast(self._Y.ctypes.data + 8 * c.y_off, dbl_p)
-            vrs = [var[n].valueReference for n in c.u_names]
-            c.vr_in1 = (ctypes.c_uint * max(c.n1, 1))(*vrs[:c.n1])
-            c.vr_in2 = (ctypes.c_uint * max(c.n2, 1))(*vrs[c.n1:])
-            c.vr_in = (ctypes.c_uint * max(c.n1 + c.n2, 1))(*vrs)   # all inputs at once (Jacobi)
-            c.u1_ptr = ctypes.cast(self._U.ctypes.data + 8 * c.u_off, dbl_p)
-            c.u2_ptr = ctypes.cast(self._U.ctypes.data + 8 * (c.u_off + c.n1), dbl_p)
-            c.u1 = self._U[c.u_off:c.u_off + c.n1]
-            c.u2 = self._U[c.u_off + c.n1:c.u_off + c.n1 + c.n2]
-            c.src1, c.src2 = c.src[:c.n1], c.src[c.n1:]
-            c.fac1, c.fac2, c.ofs1, c.ofs2 = c.fac[:c.n1], c.fac[c.n1:], c.ofs[:c.n1], c.ofs[c.n1:]
-            # the arguments of the raw calls in the loops, as ctypes objects (ftlm_cosim.fmi_binding);
-            # c.component is the c_void_p too, not the int: an int pointer passed to a raw function
-            # goes in as a 32-bit C int and the FMU gets a cut pointer (a segfault)
-            c.component = c.component_arg = ctypes.c_void_p(c.fmu.component)
-            c.ny_arg, c.n1_arg, c.n2_arg = ctypes.c_size_t(c.ny), ctypes.c_size_t(c.n1), ctypes.c_size_t(c.n2)
+            # all inputs, the n1 set before the outputs are read, then the n2 after (Gauss-Seidel)
+            c.vr_in = (ctypes.c_uint * max(c.n1 + c.n2, 1))(*[var[n].valueReference for n in c.u_names])
+            # c.component is the c_void_p of the instance, not an int (a pointer cut to a C int segfaults)
+            c.component = ctypes.c_void_p(c.fmu.component)
 
         # recorded signals: (column name, source array, index) ; default every Real in/out connector
         available: dict[str, tuple[str, int]] = {}
@@ -600,8 +606,7 @@ class Simulation:
         ok = False
         try:
             with _deferred_interrupts():
-                loop = self._loop if coupling == GAUSS_SEIDEL else self._loop_jacobi
-                loop(t0, t_end, h, n_steps, writer, show)
+                self._step(t0, t_end, h, n_steps, writer, show, coupling == JACOBI)
             ok = True
         finally:
             if show:
@@ -637,154 +642,73 @@ class Simulation:
                 raise _status_error(c, fn, status, t) from None
             raise FtlmError(f"component {c.name}: {call_name(c.fmi_version, fn)} failed at t = {t:.9g} s: {e}") from None
 
-    def _loop(self, t0, t_end, h, n_steps, writer, show):
-        # Hot loop: everything per component is unpacked once into tuples; per step there
-        # are only the FMI calls, one gather of the inputs per component (Y.take) and one
-        # copy of X into the writer's block. No allocation, no dict or attribute look-up.
+    def _plan(self, t0, t_end, h, n_steps, jacobi):
+        """The run as stepping.c's plan (ftlm_cosim.stepping): the components in evaluation order."""
+        from .stepping import Component, Plan, address
+
         comps = [self._by_name[n] for n in self._order]
-        X, Y = self._X, self._Y
-        ytake = Y.take
-        multiply = np.multiply
-        # The FMI functions are raw (fmi_binding): every argument is a ctypes object built here once;
-        # the two times of fmi2DoStep are set per step into two c_double (passed by value).
-        stage1 = [(c, c.n1, c.n1_arg, c.set_real, c.component_arg, c.vr_in1, c.u1_ptr, c.src1, c.u1,
-                   c.identity, c.fac1, c.ofs1, c.ny, c.ny_arg, c.get_real, c.vr_out, c.y_ptr) for c in comps]
-        stage2 = [(c, c.n2_arg, c.set_real, c.component_arg, c.vr_in2, c.u2_ptr, c.src2, c.u2, c.identity,
-                   c.fac2, c.ofs2) for c in comps if c.n2]
-        steppers = [(c, c.do_step, c.component_arg) for c in comps]
-        t_arg, dt_arg = ctypes.c_double(), ctypes.c_double()
-        no_set_state = ctypes.c_int(1)   # noSetFMUStatePriorToCurrentPoint = fmi2True
-        add = writer.add
-        last_report = _time.monotonic()
-        k = 0
-        t = t0
+        table = (Component * len(comps))()
+        for entry, c in zip(table, comps):
+            entry.fmi_version = c.fmi_version
+            entry.instance = c.component.value
+            entry.get_real, entry.set_real, entry.do_step = (address(c.get_real), address(c.set_real),
+                                                            address(c.do_step))
+            entry.ny, entry.vr_out, entry.y_off = c.ny, ctypes.addressof(c.vr_out), c.y_off
+            entry.n1, entry.n2, entry.vr_in, entry.u_off = c.n1, c.n2, ctypes.addressof(c.vr_in), c.u_off
+            entry.src, entry.factor, entry.offset = c.src.ctypes.data, c.fac.ctypes.data, c.ofs.ctypes.data
+            entry.identity = int(c.identity)
+        plan = Plan(ncomp=len(comps), comps=table, X=self._X.ctypes.data, nx=self._nx, ny=len(self._Y),
+                    jacobi=int(jacobi), t0=t0, t_end=t_end, h=h, n_steps=n_steps, k=0, t=t0)
+        if jacobi:
+            # libcosim's clock: integer nanoseconds, t_k = (t0 + k h in ns) / 1e9 as a double, so the
+            # times and step sizes handed to the FMUs are libcosim's to the bit (time.hpp)
+            h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
+            plan.nanoseconds = int(h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0
+                                   and abs(t0_ns) + n_steps * h_ns < 2 ** 53)
+            plan.h_ns, plan.t0_ns = (h_ns, t0_ns) if plan.nanoseconds else (0, 0)
+        return plan, comps, table
+
+    def _step(self, t0, t_end, h, n_steps, writer, show, jacobi):
+        """All communication steps, a block of rows at a time, in the compiled loop (stepping.c).
+
+        Gauss-Seidel (default): at each t_k, every component in evaluation order gets the inputs
+        whose sources are already evaluated, then its outputs are read; then the remaining inputs
+        are set; the row is recorded; every FMU steps to t_k+1 = t0 + (k+1) h (the last step ends
+        exactly at the stop time).
+
+        Jacobi (``--coupling jacobi``), the fixed-step algorithm of libcosim (fixed_step_algorithm.cpp,
+        slave_simulator.cpp) and of fmpy's simulate_ssp: the outputs are read once after
+        initialization; then per step every FMU gets all its inputs from the outputs read last
+        (fmi2SetReal), the row is recorded, every FMU steps (fmi2DoStep), then all outputs are read
+        (fmi2GetReal). So a direct-feedthrough output (the controller's torque) computed from the
+        inputs at t_k reaches its consumer at t_k+1: a one-step delay. The row at t_k holds the
+        outputs read after the step to t_k and the inputs of the step from t_k. Times on libcosim's
+        integer-nanosecond clock where h and t0 are whole nanoseconds.
+
+        A call returning worse than fmi2Warning ends the run: the rows up to it are kept (a failed
+        fmi2DoStep from t_k after row k; a failed get/set at t_k before it), and the error names
+        the component, the function, the status, t and the FMU's last logged error.
+        """
+        from .stepping import BLOCK_FULL, CALL_NAMES, FAILED, library
+
+        lib = library()
+        plan, comps, table = self._plan(t0, t_end, h, n_steps, jacobi)
+        state = ctypes.c_int()
+        progress = _Progress(t0, t_end) if show else None
         while True:
-            # 1. evaluate in Gauss-Seidel order
-            for c, n1, n1_arg, set_real, comp, vr1, p1, src1, u1, ident, fac1, ofs1, ny, ny_arg, get_real, vro, yp \
-                    in stage1:
-                if n1:
-                    if ident:
-                        ytake(src1, out=u1)
-                    else:
-                        multiply(ytake(src1), fac1, out=u1)
-                        u1 += ofs1
-                    s = set_real(comp, vr1, n1_arg, p1)
-                    if s > 1:
-                        raise _status_error(c, "fmi2SetReal", s, t)
-                if ny:
-                    s = get_real(comp, vro, ny_arg, yp)
-                    if s > 1:
-                        raise _status_error(c, "fmi2GetReal", s, t)
-            # 2. inputs whose sources were evaluated after the component
-            for c, n2, set_real, comp, vr2, p2, src2, u2, ident, fac2, ofs2 in stage2:
-                if ident:
-                    ytake(src2, out=u2)
-                else:
-                    multiply(ytake(src2), fac2, out=u2)
-                    u2 += ofs2
-                s = set_real(comp, vr2, n2, p2)
-                if s > 1:
-                    raise _status_error(c, "fmi2SetReal", s, t)
-            # 3. record
-            X[0] = t
-            add(X)
-            if k == n_steps:
-                break
-            # 4. step all
-            t_next = t0 + (k + 1) * h if k + 1 < n_steps else t_end
-            dt = t_next - t
-            t_arg.value = t
-            dt_arg.value = dt
-            for c, do_step, comp in steppers:
-                s = do_step(comp, t_arg, dt_arg, no_set_state)
-                if s > 1:
-                    raise _status_error(c, "fmi2DoStep", s, t)
-            k += 1
-            t = t_next
-            if show and (k & 255) == 0:
-                now = _time.monotonic()
-                if now - last_report > 0.5:
-                    last_report = now
-                    sys.stderr.write(f"\rftlm: t = {t:.3f} / {t_end:g} s ({100 * (t - t0) / (t_end - t0):3.0f} %)")
-                    sys.stderr.flush()
-
-    def _loop_jacobi(self, t0, t_end, h, n_steps, writer, show):
-        # Jacobi coupling, the fixed-step algorithm of libcosim (fixed_step_algorithm.cpp,
-        # slave_simulator.cpp) and of fmpy's simulate_ssp: every FMU steps from t_k with the
-        # inputs exchanged after the previous step, then its outputs are read. So a
-        # direct-feedthrough output (the controller's torque) computed from the inputs at
-        # t_k reaches its consumer at t_k+1: a one-step delay. Per FMU the calls are those
-        # of libcosim: outputs read once after initialization and exchanged; then per step
-        # fmi2SetReal(all inputs), fmi2DoStep, fmi2GetReal(all outputs). The row recorded at
-        # t_k holds the outputs read after the step to t_k and the inputs of the step from t_k.
-        comps = [self._by_name[n] for n in self._order]
-        X, Y = self._X, self._Y
-        ytake = Y.take
-        multiply = np.multiply
-        # raw FMI functions (fmi_binding), as in _loop: every argument a ctypes object built once
-        readers = [(c, c.ny_arg, c.get_real, c.component_arg, c.vr_out, c.y_ptr) for c in comps if c.ny]
-        setters = [(c, ctypes.c_size_t(c.n1 + c.n2), c.set_real, c.component_arg, c.vr_in, c.u1_ptr, c.src,
-                    self._U[c.u_off:c.u_off + c.n1 + c.n2], c.identity, c.fac, c.ofs)
-                   for c in comps if c.n1 + c.n2]
-        steppers = [(c, c.do_step, c.component_arg) for c in comps]
-        t_arg, dt_arg = ctypes.c_double(), ctypes.c_double()
-        no_set_state = ctypes.c_int(1)   # noSetFMUStatePriorToCurrentPoint = fmi2True
-        add = writer.add
-        last_report = _time.monotonic()
-
-        def read_outputs(t):
-            for c, ny, get_real, comp, vro, yp in readers:
-                s = get_real(comp, vro, ny, yp)
-                if s > 1:
-                    raise _status_error(c, "fmi2GetReal", s, t)
-
-        # libcosim's clock: integer nanoseconds, t_k = (t0 + k h in ns) / 1e9 as a double, so the
-        # times and step sizes handed to the FMUs are libcosim's to the bit (time.hpp)
-        h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
-        nanoseconds = h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0 and abs(t0_ns) + n_steps * h_ns < 2 ** 53
-
-        read_outputs(t0)   # the outputs after initialization (libcosim: start_simulation)
-        k = 0
-        t = t0
-        while True:
-            # 1. exchange: every input from the outputs read last
-            for c, n, set_real, comp, vri, up, src, u, ident, fac, ofs in setters:
-                if ident:
-                    ytake(src, out=u)
-                else:
-                    multiply(ytake(src), fac, out=u)
-                    u += ofs
-                s = set_real(comp, vri, n, up)
-                if s > 1:
-                    raise _status_error(c, "fmi2SetReal", s, t)
-            # 2. record
-            X[0] = t
-            add(X)
-            if k == n_steps:
-                break
-            # 3. step all, 4. read all outputs
-            if k + 1 == n_steps:
-                t_next = t_end
-            elif nanoseconds:
-                t_next = (t0_ns + (k + 1) * h_ns) / 1e9
-            else:
-                t_next = t0 + (k + 1) * h
-            dt = t_next - t
-            t_arg.value = t
-            dt_arg.value = dt
-            for c, do_step, comp in steppers:
-                s = do_step(comp, t_arg, dt_arg, no_set_state)
-                if s > 1:
-                    raise _status_error(c, "fmi2DoStep", s, t)
-            k += 1
-            t = t_next
-            read_outputs(t)
-            if show and (k & 255) == 0:
-                now = _time.monotonic()
-                if now - last_report > 0.5:
-                    last_report = now
-                    sys.stderr.write(f"\rftlm: t = {t:.3f} / {t_end:g} s ({100 * (t - t0) / (t_end - t0):3.0f} %)")
-                    sys.stderr.flush()
+            rows, room, stride = writer.room()
+            n = lib.ftlm_step_block(ctypes.byref(plan), rows, room, stride, ctypes.byref(state))
+            writer.advance(n)
+            if state.value == FAILED:
+                c = comps[plan.fail_component]
+                if plan.terminated:
+                    c.log.errors.append(f"the FMU requested terminateSimulation at t = {plan.terminate_time!r}")
+                raise _status_error(c, CALL_NAMES[plan.fail_call], plan.fail_status, plan.fail_time)
+            if state.value != BLOCK_FULL:
+                return
+            _check_interrupt()   # a safe point: between FMI calls, the block just handed to the writer
+            if progress is not None:
+                progress.show(plan.t)
 
     def close(self):
         for c in getattr(self, "_comps", []):
@@ -856,7 +780,7 @@ class _RowLayout:
 
     A recorded row is the master's state vector X (time, outputs, inputs) followed by
     the constant columns; output column j is recorded column ``col_index[j]``.
-    Rows are copied into a block of ``flush_rows`` rows; constants are filled in once.
+    The stepping loop copies X into a block of ``flush_rows`` rows; constants are filled in once.
     """
 
     def __init__(self, nx, constants, col_index, flush_rows):
@@ -866,9 +790,10 @@ class _RowLayout:
         self.flush_rows = flush_rows
 
     def new_block(self):
+        """An empty block (C order: the stepping loop writes whole rows), constants filled in."""
         block = np.empty((self.flush_rows, self.nx + len(self.constants)))
         block[:, self.nx:] = self.constants
-        return block, block[:, :self.nx]
+        return block
 
     def select(self, block, n):
         return block[:n].take(self.col_index, axis=1)
@@ -878,25 +803,42 @@ class _RowLayout:
         return block[:n].T.take(self.col_index, axis=0)
 
 
-class _MemoryWriter:
+class _BlockWriter:
+    """What the writers share: the block of rows the stepping loop records into.
+
+    ``room()``: where the next row goes (its address), how many rows fit before the block is
+    full, the row stride in doubles; ``advance(n)``: n rows were recorded there (a full block
+    goes to the writer's ``_full``)."""
+
+    def _new_block(self):
+        self._block = self._layout.new_block()
+        self._n = 0
+
+    def room(self):
+        block = self._block
+        stride = block.shape[1]
+        return block.ctypes.data + 8 * stride * self._n, len(block) - self._n, stride
+
+    def advance(self, n):
+        self._n += n
+        self.rows += n
+        if self._n == len(self._block):
+            self._full()
+
+
+class _MemoryWriter(_BlockWriter):
     path = None
 
     def __init__(self, columns, layout):
         self.columns = columns
         self._layout = layout
         self._blocks = []
-        self._block, self._bx = layout.new_block()
-        self._n = 0
+        self._new_block()
         self.rows = 0
 
-    def add(self, row):
-        self._bx[self._n] = row
-        self._n += 1
-        self.rows += 1
-        if self._n == len(self._block):
-            self._blocks.append(self._layout.select(self._block, self._n))
-            self._n = 0
-            _check_interrupt()
+    def _full(self):
+        self._blocks.append(self._layout.select(self._block, self._n))
+        self._n = 0
 
     def close(self, ok):
         pass
@@ -912,7 +854,7 @@ def partial_path(output) -> Path:
     return final.with_name(f"{final.stem}.partial{final.suffix or '.csv'}")
 
 
-class _CsvWriter:
+class _CsvWriter(_BlockWriter):
     """fmpy-compatible CSV ("quoted","names" header, shortest round-trip values), written incrementally.
 
     Rows go, a block at a time, to an exclusive temporary file beside the output
@@ -943,8 +885,7 @@ class _CsvWriter:
         self._file = RecordFile(self.final, inputs=inputs, what="result CSV", partial=self.partial)
         self._layout = layout
         self._ncol = len(columns)
-        self._block, self._bx = layout.new_block()
-        self._n = 0
+        self._new_block()
         self.rows = 0
         self.path = None
         self._pending = collections.deque()   # (future of the block's bytes, its rows)
@@ -959,22 +900,16 @@ class _CsvWriter:
 
         self._formatter.submit(warm_up)
 
-    def add(self, row):
-        self._bx[self._n] = row
-        self._n += 1
-        self.rows += 1
-        if self._n == len(self._block):
-            self._hand_off()
-            self._write_formatted(wait=len(self._pending) > self.MAX_PENDING)
-            _check_interrupt()
+    def _full(self):
+        self._hand_off()
+        self._write_formatted(wait=len(self._pending) > self.MAX_PENDING)
 
     def _hand_off(self):
         if self._n:
             from .result_rows import format_csv_rows
 
             block, n = self._block, self._n
-            self._block, self._bx = self._layout.new_block()
-            self._n = 0
+            self._new_block()
             future = self._formatter.submit(lambda: format_csv_rows(self._layout.select_columns(block, n)))
             self._pending.append((future, n))
 
@@ -1040,7 +975,7 @@ class _RecordSink:
         self.closed = True
 
 
-class _ParquetWriter:
+class _ParquetWriter(_BlockWriter):
     """The same columns as the CSV (float64, the CSV's names) in a Parquet file (pyarrow).
 
     Binary doubles: nothing to format, exact by construction, about a third of the CSV's
@@ -1070,20 +1005,14 @@ class _ParquetWriter:
             raise
         self._tables = []
         self._queued = 0
-        self._block, self._bx = layout.new_block()
-        self._n = 0
+        self._new_block()
         self.rows = 0
         self.path = None
 
-    def add(self, row):
-        self._bx[self._n] = row
-        self._n += 1
-        self.rows += 1
-        if self._n == len(self._block):
-            self._take_block()
-            if self._queued >= self.ROW_GROUP_ROWS:
-                self._write_group()
-            _check_interrupt()
+    def _full(self):
+        self._take_block()
+        if self._queued >= self.ROW_GROUP_ROWS:
+            self._write_group()
 
     def _take_block(self):
         if self._n:

@@ -338,21 +338,40 @@ def test_build_fmi3_only_in_a_fresh_process(tmp_path):
     assert (tmp_path / "FTLM_fmi3.ssp").is_file() and (tmp_path / "FTLM_PSF_fmi3.ssp").is_file()
 
 
-def test_master_ends_the_run_when_an_fmi3_fmu_requests_terminate_simulation():
-    """fmi3DoStep's terminateSimulation (ours never set it): the master's raw step reports it
-    as an error with the reason, so the run stops like after fmi3Error."""
-    from types import SimpleNamespace
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_master_ends_the_run_when_an_fmi3_fmu_requests_terminate_simulation(fmus, built_products, tmp_path,
+                                                                            coupling):
+    """fmi3DoStep's terminateSimulation (ours never set it): the compiled loop reports it as an
+    error with the reason, so the run stops like after fmi3Error, with the rows up to the step kept
+    (those of a clean run, bit for bit)."""
+    from fmpy.util import read_csv
 
-    from ftlm_cosim.fmi_binding import raw_calls
+    from ftlm_cosim.master import Simulation
+    from ftlm_cosim.stepping import FMI3_DO_STEP
+    from ftlm_io.errors import FtlmError
 
-    def do_step(component, t, h, no_set_prior, event, terminate, early, last_time):
-        terminate._obj.value = t >= 0.002   # the ctypes byref objects the master passes
-        last_time._obj.value = t + h
-        return 0
+    fmus("FTLMPlantNative")   # skips without a C compiler
+    ssp = built_products["FTLM_native_fmi3"]
+    with Simulation(ssp) as sim:
+        clean = sim.run(stop_time=0.01, coupling=coupling).data
+    with Simulation(ssp) as sim:
+        plant = sim._by_name["plant"]
+        assert plant.fmi_version == 3
+        real = plant.do_step
 
-    log = SimpleNamespace(errors=[])
-    fmu = SimpleNamespace(_functions={"fmi3GetFloat64": None, "fmi3SetFloat64": None, "fmi3DoStep": do_step})
-    _, _, step = raw_calls(fmu, 3, log)
-    assert [step(None, t, 1e-3, 1) for t in (0.0, 0.001)] == [0, 0] and not log.errors
-    assert step(None, 0.002, 1e-3, 1) == 3
-    assert log.errors == ["the FMU requested terminateSimulation at t = 0.003"]
+        def do_step(instance, t, h, no_set_prior, event, terminate, early, last_time):
+            status = real(instance, t, h, no_set_prior, event, terminate, early, last_time)
+            if t >= 0.005 - 1e-12:   # the FMU asks to stop after a successful step from 5 ms
+                terminate[0] = True
+            return status
+        plant.do_step = FMI3_DO_STEP(do_step)
+        out = tmp_path / "r.csv"
+        with pytest.raises(FtlmError) as raised:
+            sim.run(stop_time=0.01, coupling=coupling, output=out, flush_rows=2)
+        assert plant.failed == 3   # so no fmi3Terminate: the FMU may only be reset or freed
+    assert str(raised.value) == ("component plant: fmi3DoStep returned error at t = 0.005 s: "
+                                 "the FMU requested terminateSimulation at t = 0.006")
+    partial = read_csv(tmp_path / "r.partial.csv")
+    assert len(partial) == 6   # t = 0 .. 5 ms: the row at 5 ms is recorded before the step from it
+    for j, name in enumerate(sim.columns):
+        assert np.array_equal(partial[name], clean[:6, j]), name

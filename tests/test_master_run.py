@@ -66,18 +66,19 @@ def test_reuse_with_reset_is_deterministic(tmp_path, test_fmus):
 
 
 def test_interrupted_run_leaves_readable_partial_csv(tmp_path, test_fmus, monkeypatch):
-    original = master._CsvWriter.add
+    # an interrupt arrives between blocks of rows (the compiled loop returns after each block)
+    original = master._CsvWriter.advance
 
-    def add(self, row):
+    def advance(self, n):
+        original(self, n)
         if self.rows == 1500:
             raise KeyboardInterrupt
-        original(self, row)
 
-    monkeypatch.setattr(master._CsvWriter, "add", add)
+    monkeypatch.setattr(master._CsvWriter, "advance", advance)
     out = tmp_path / "res.csv"
     out.write_text("previous result\n")
-    with pytest.raises(KeyboardInterrupt):
-        simulate(chain(tmp_path, test_fmus), stop_time=3.0, step_size=0.001, output=out, progress=False)
+    with pytest.raises(KeyboardInterrupt), Simulation(chain(tmp_path, test_fmus)) as sim:
+        sim.run(stop_time=3.0, step_size=0.001, output=out, flush_rows=500)
     assert out.read_text() == "previous result\n"          # the old final file is untouched
     partial = tmp_path / "res.partial.csv"
     data = read_csv(partial)

@@ -33,3 +33,23 @@ def test_native_ssp_gives_the_python_ssps_csv(built_products, tmp_path, system, 
     python_text, native_text = python_csv.read_text(), native_csv.read_text()
     assert python_text.count("\n") == 20_002      # header + t = 0 .. 20 s at 1 ms
     assert native_text == python_text
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+def test_fmu_log_message_from_inside_the_compiled_loop_explains_the_failure(built_products, capfd, coupling):
+    """A native FMU logs through the log callback (a ctypes callback) while the compiled loop,
+    called without the GIL, is inside its fmi2DoStep: the message reaches stderr and the error."""
+    import math
+
+    from ftlm_cosim.master import Simulation
+    from ftlm_io.errors import FtlmError
+
+    with Simulation(built_products["FTLM_native"]) as sim:
+        plant = sim._by_name["plant"]
+        plant.fac[plant.u_names.index("tau1")] = math.nan   # the torque tau1 arrives as y * nan
+        plant.identity = False
+        with pytest.raises(FtlmError) as raised:
+            sim.run(stop_time=0.01, coupling=coupling)
+    reason = "fmi2DoStep: non-finite input tau1 = nan at t = 0: step refused"
+    assert str(raised.value) == f"component plant: fmi2DoStep returned error at t = 0 s: {reason}"
+    assert f"ftlm: plant: [error] {reason}" in capfd.readouterr().err

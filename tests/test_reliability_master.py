@@ -1,7 +1,7 @@
 """The master under FMU faults, Ctrl-C, and atomic result files (issue 9, item 3).
 
 Faults are injected at the FMI boundary: a component's raw fmi2DoStep /
-fmi2SetReal / fmi2GetReal (the ctypes functions the hot loop calls) is wrapped
+fmi2SetReal / fmi2GetReal (the function pointers the compiled loop calls) is wrapped
 so that from t = 0.3 s on it returns the status under test, exactly as a
 failing FMU would. A real failing FMU (the Integrator returning Discard) is
 tests/test_master_run.py::test_failing_fmu_mid_run.
@@ -34,25 +34,30 @@ def chain(tmp_path, fmus, stop="1.0"):
 def _inject(comp, attribute, status, at):
     """Make comp's raw FMI function ``attribute`` return ``status`` from time ``at`` on.
 
-    The hot loop passes ctypes objects (c_double times, ftlm_cosim.master._Comp)."""
+    The compiled loop (ftlm_cosim/stepping.c) calls the function by address: the fault is a
+    C callback of the function's own prototype (ftlm_cosim.stepping) around the real one."""
+    from ftlm_cosim.stepping import FMI2_DO_STEP, FMI2_GET_REAL
+
     real = getattr(comp, attribute)
     clock = {"t": 0.0}
 
     if attribute == "do_step":
         def faulty(c, t, h, flag):
-            clock["t"] = t.value
-            return status if t.value >= at - 1e-9 else real(c, t, h, flag)
+            clock["t"] = t
+            return status if t >= at - 1e-9 else real(c, t, h, flag)
+        wrapped = FMI2_DO_STEP(faulty)
     else:
         def faulty(c, vr, n, values):
             return status if clock["t"] >= at - 1e-9 else real(c, vr, n, values)
+        wrapped = FMI2_GET_REAL(faulty)   # fmi2SetReal has the same C signature
 
         step = comp.do_step
 
         def timed_step(c, t, h, flag):   # the clock for set/get faults
-            clock["t"] = t.value + h.value
+            clock["t"] = t + h
             return step(c, t, h, flag)
-        comp.do_step = timed_step
-    setattr(comp, attribute, faulty)
+        comp.do_step = FMI2_DO_STEP(timed_step)
+    setattr(comp, attribute, wrapped)
 
 
 def _calls(comp, name):
@@ -185,3 +190,42 @@ def test_result_files_are_replaced_atomically(tmp_path, test_fmus, monkeypatch):
         assert not list(tmp_path.glob(".result.*"))  # the temporary file (and the lock) are removed
         writer(target, "new\n")
         assert target.read_text() == "new\n"
+
+
+@pytest.mark.parametrize("coupling", ["gauss-seidel", "jacobi"])
+@pytest.mark.parametrize("flush_rows", [7, 1000])
+@pytest.mark.parametrize("component, function, attribute", [
+    ("integ", "fmi2DoStep", "do_step"), ("gain", "fmi2GetReal", "get_real"), ("integ", "fmi2SetReal", "set_real")])
+def test_failure_mid_block_keeps_the_clean_runs_rows(tmp_path, test_fmus, coupling, flush_rows, component,
+                                                     function, attribute):
+    """The compiled loop stops at the failed call wherever it falls in a block of rows (7 rows:
+    after four blocks and three rows): the partial CSV holds exactly the rows a clean run has up
+    to it, bit for bit (a failed fmi2DoStep from t_k after row k, a failed get/set at t_k before)."""
+    out = tmp_path / "r.csv"
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        clean = sim.run(stop_time=1.0, step_size=0.01, coupling=coupling).data
+        _inject(sim._by_name[component], attribute, 3, at=0.3)
+        with pytest.raises(FtlmError) as raised:
+            sim.run(stop_time=1.0, step_size=0.01, output=out, coupling=coupling, flush_rows=flush_rows)
+        columns = sim.columns
+    assert str(raised.value) == f"component {component}: {function} returned error at t = 0.3 s"
+    assert raised.value.time == pytest.approx(0.3)
+    data = read_csv(tmp_path / "r.partial.csv")
+    rows = 31 if attribute == "do_step" else 30
+    assert len(data) == rows
+    for j, name in enumerate(columns):
+        assert np.array_equal(data[name], clean[:rows, j]), name
+
+
+def test_missing_stepping_library_is_one_error_line_saying_how_to_fix_it(tmp_path, test_fmus, monkeypatch):
+    import ftlm_cosim.stepping as stepping
+
+    monkeypatch.setattr(stepping, "LIBRARY_MODULE", "ftlm_cosim._stepping_not_built")
+    monkeypatch.setattr(stepping, "_LIBRARY", [])
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        with pytest.raises(FtlmError) as raised:
+            sim.run(stop_time=0.1, step_size=0.01, output=tmp_path / "r.csv")
+    message = str(raised.value)
+    assert "\n" not in message and "compiled stepping loop" in message and "is not installed" in message
+    assert "reinstall ftlm with a C compiler" in message
+    assert not (tmp_path / "r.csv").exists()

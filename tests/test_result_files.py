@@ -114,12 +114,14 @@ def test_csv_and_parquet_hold_the_in_memory_result_bit_for_bit(tmp_path, test_fm
 def test_failed_parquet_run_keeps_a_readable_partial_file(tmp_path, test_fmus):
     pq = pytest.importorskip("pyarrow.parquet")
     with Simulation(chain(tmp_path, test_fmus)) as sim:
+        from ftlm_cosim.stepping import FMI2_DO_STEP
+
         comp = sim._by_name["integ"]
         real = comp.do_step
 
         def failing(c, t, h, flag):
-            return 3 if t.value >= 0.5 - 1e-9 else real(c, t, h, flag)
-        comp.do_step = failing
+            return 3 if t >= 0.5 - 1e-9 else real(c, t, h, flag)
+        comp.do_step = FMI2_DO_STEP(failing)   # a C callback: the compiled loop calls it by address
         with pytest.raises(Exception, match="fmi2DoStep returned error"):
             sim.run(stop_time=1.0, step_size=0.001, output=tmp_path / "r.parquet", flush_rows=100)
     assert not (tmp_path / "r.parquet").exists()
