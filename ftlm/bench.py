@@ -10,14 +10,18 @@ that one tool's imports, threads or garbage do not slow down the next one), the 
   (``ftlm_run``), writing Parquet (``ftlm_run_parquet``) and keeping the result in memory
   (``ftlm_run_memory``);
 * the FMUs' own cost, **the limit of any master over these FMUs**: each component's FMU
-  driven alone, with the parameters the SSP binds, through the raw FMI functions with the
-  calls the master makes per step (fmi2SetReal of its connected inputs, fmi2GetReal of its
-  outputs, fmi2DoStep), its inputs replayed from the recorded closed loop of the same run
-  (so each FMU follows the closed-loop trajectory). The step costs of the components add up
-  to what the FMI calls alone take; ``ftlm run``'s stepping time over that sum is the
-  master's own overhead (recording included);
-* ``fmpy``: :func:`fmpy.ssp.simulation.simulate_ssp` on the same SSP; ``libcosim``:
-  libcosimpy's SSP loader (``CosimExecution.from_ssp_file``), fixed step, ``simulate_until``;
+  driven alone, with the parameters the SSP binds, from C (the replay entry of the master's
+  compiled loop, ftlm_cosim/stepping.c) with the calls the master makes per step (fmi2SetReal
+  of its connected inputs, fmi2GetReal of its outputs, fmi2DoStep), its inputs replayed from
+  the recorded closed loop of the same run (so each FMU follows the closed-loop trajectory).
+  Limit and master are measured the same way (C calling the FMUs). The step costs of the
+  components add up to what the FMI calls alone take; ``ftlm run``'s stepping time over that
+  sum is the master's own overhead (recording included); a second pass times every call from
+  Python (median, p99), a breakdown;
+* ``fmu_lockstep``: the same FMU calls from C, all FMUs interleaved step by step (no master);
+* ``fmpy``: :func:`fmpy.ssp.simulation.simulate_ssp` on the SSP as built; ``libcosim``:
+  libcosimpy's SSP loader (``CosimExecution.from_ssp_file``), fixed step, ``simulate_until``
+  (for the fixed-time systems compared with ``ftlm run`` of the SSP as built, see below);
 * ``floor`` (pythonfmu systems): :func:`ftlm_analysis.closed_loop.simulate`, the same
   packages in one process without FMI;
 * the native fixed-time controller's whole sample through fmpy's own ctypes prototypes
@@ -149,19 +153,25 @@ def _case_ftlm(spec):
 
 
 # fmpy and libcosim couple the FMUs with a one-step delay (each FMU steps on the inputs of
-# the previous communication point). The paper's fixed-time law at 1 kHz is close to its
-# discrete-time stability limit, and with that extra delay its loop diverges (measured:
-# between 2 and 5 s under fmpy, which also starts every connector at 0; after 12-15 s under
-# libcosim), with barrier_guard = 1 (the saturated barrier) as well. So for the fixed-time
-# systems these two tools are timed over the first FOREIGN_STOP_TIME seconds, with
-# barrier_guard = 1 (same per-step work), and compared with `ftlm run` over the same span;
-# the PSF loop runs the full time.
-FOREIGN_OVERRIDES = {"fixed_time": {"controller.barrier_guard": 1}, "psf": {}}
-FOREIGN_STOP_TIME = {"fixed_time": 2.0}
+# the previous communication point), under which the paper's fixed-time law at 1 kHz diverges
+# (after 2-5 s under fmpy, 12-15 s under libcosim). The fixed-time SSPs as built bind the
+# robust-simulation set, which survives that coupling over the full 20 s: so fmpy and libcosim
+# run the SSP as built (libcosim applies its parameter binding; fmpy ignores SSD bindings and
+# gets the bound values as its parameter set), over the full span, and are compared with
+# `ftlm run` of that same SSP over the same span (ftlm_run_as_foreign); the other routes time
+# the paper's law (run_bench).
 
 
 def _law(system):
     return SYSTEMS[system][2]
+
+
+def _bound_values(ssp) -> dict:
+    """The values the SSD's parameter bindings give ("component.variable" -> value)."""
+    from ssp.package import SSPPackage
+
+    with SSPPackage(ssp) as pkg:
+        return {f"{c}.{v}": p.value for (c, v), p in pkg.parameter_values.items()}
 
 
 def _case_fmpy(spec):
@@ -169,14 +179,19 @@ def _case_fmpy(spec):
 
     from fmpy.ssp.simulation import simulate_ssp
 
-    pset = None
-    overrides = FOREIGN_OVERRIDES.get(_law(spec["system"]), {})
-    if overrides:
-        pset = SimpleNamespace(parameters=[SimpleNamespace(name=k, value=v) for k, v in overrides.items()])
+    # fmpy ignores the SSD's parameter bindings: the bound values go in as its parameter set
+    bound = _bound_values(spec["ssp"])
+    pset = SimpleNamespace(parameters=[SimpleNamespace(name=k, value=v) for k, v in bound.items()]) if bound else None
     t0 = time.perf_counter()
     rows = simulate_ssp(spec["ssp"], stop_time=spec["stop_time"], step_size=spec["step_size"], parameter_set=pset)
     wall = time.perf_counter() - t0
-    return {"wall_s": wall, "rows": int(len(rows)), "overrides": overrides}
+    import numpy as np
+
+    values = np.array(rows[-1].item() if len(rows) else (), dtype=float)
+    reached = float(values[0]) if len(values) else 0.0
+    if not np.isfinite(values).all():   # the loop diverged: no figure to compare
+        raise RuntimeError(f"fmpy: non-finite values at t = {reached} s")
+    return {"wall_s": wall, "rows": int(len(rows)), "reached_s": reached, "parameters_passed": len(bound)}
 
 
 def _case_libcosim(spec):
@@ -185,14 +200,8 @@ def _case_libcosim(spec):
 
     log_output_level(CosimLogLevel.ERROR)
     ns = 1_000_000_000
-    overrides = FOREIGN_OVERRIDES.get(_law(spec["system"]), {})
     t0 = time.perf_counter()
-    ex = CosimExecution.from_ssp_file(str(spec["ssp"]), step_size=round(spec["step_size"] * ns))
-    for name, value in overrides.items():
-        comp, var = name.split(".", 1)
-        index = ex.slave_index_from_instance_name(comp)
-        refs = [v.reference for v in ex.slave_variables(index) if v.name.decode() == var]
-        ex.integer_initial_value(index, refs[0], int(value))
+    ex = CosimExecution.from_ssp_file(str(spec["ssp"]), step_size=round(spec["step_size"] * ns))   # binding applied
     t1 = time.perf_counter()
     ok = ex.simulate_until(round(spec["stop_time"] * ns))
     t2 = time.perf_counter()
@@ -203,8 +212,7 @@ def _case_libcosim(spec):
     t3 = time.perf_counter()
     if not ok:
         raise RuntimeError(f"libcosim: simulate_until failed at t = {reached} s")
-    return {"wall_s": t3 - t0, "run_s": t2 - t1, "load_s": t1 - t0, "close_s": t3 - t2, "reached_s": reached,
-            "overrides": overrides}
+    return {"wall_s": t3 - t0, "run_s": t2 - t1, "load_s": t1 - t0, "close_s": t3 - t2, "reached_s": reached}
 
 
 def _case_floor(spec):
@@ -294,6 +302,20 @@ class _DrivenFMU:
         # everything a step needs, in the order the loops unpack it
         self.args = (funcs[0], funcs[1], funcs[2], c, vr_in, n_in, vr_out, n_out, y_ptr, self.nin)
 
+    def c_component(self, y_off=0):
+        """This FMU as the compiled loop's component (ftlm_cosim.stepping): its fmi2SetReal of the
+        connected inputs, fmi2GetReal of the outputs (into Y[y_off ...]) and fmi2DoStep, by address."""
+        import ctypes
+
+        from ftlm_cosim.stepping import Component, address
+
+        _set_real, _get_real, _do_step, c, vr_in, _n_in, vr_out = self.args[:7]
+        dll = self.fmu.dll
+        return Component(fmi_version=2, instance=ctypes.c_void_p(self.fmu.component).value,
+                         get_real=address(dll["fmi2GetReal"]), set_real=address(dll["fmi2SetReal"]),
+                         do_step=address(dll["fmi2DoStep"]), ny=self.nout, vr_out=ctypes.addressof(vr_out),
+                         y_off=y_off, n1=self.nin, n2=0, vr_in=ctypes.addressof(vr_in), identity=1)
+
     def initialize(self):
         fmu = self.fmu
         fmu.setupExperiment(startTime=0.0, stopTime=self.stop)
@@ -317,11 +339,41 @@ def _recorded(spec):
     return data, {c: i for i, c in enumerate(columns)}, min(int(spec["steps"]), len(data))
 
 
+def _replay_in_c(driven, n, h):
+    """The FMUs ``driven`` stepped in lockstep (one: alone) by the compiled loop's replay entry
+    (ftlm_cosim/stepping.c, ftlm_replay): per step and FMU setReal(replayed inputs), getReal,
+    doStep, called from C as the master calls them. (wall seconds, thread CPU seconds)."""
+    import ctypes
+
+    import numpy as np
+
+    from ftlm_cosim.stepping import Component, library
+
+    lib = library()
+    offsets = np.cumsum([0] + [d.nout for d in driven])
+    table = (Component * len(driven))(*[d.c_component(int(o)) for d, o in zip(driven, offsets)])
+    inputs = (ctypes.c_void_p * len(driven))(*[d.U.ctypes.data for d in driven])
+    Y = np.zeros(max(int(offsets[-1]), 1))
+    which, step = ctypes.c_int64(), ctypes.c_int64()
+    c0 = time.thread_time()
+    t0 = time.perf_counter()
+    status = lib.ftlm_replay(table, len(driven), inputs, n, h, Y.ctypes.data, ctypes.byref(which), ctypes.byref(step))
+    total = time.perf_counter() - t0
+    cpu = time.thread_time() - c0
+    if status:
+        d = driven[which.value]
+        raise RuntimeError(f"{d.md.modelName}: FMI status {status} at step {step.value}")
+    return total, cpu
+
+
 def _case_fmu_cost(spec):
     """Drive one component's FMU alone, per step: setReal(connected inputs), getReal(outputs), doStep.
 
-    Two passes on one instance (fmi2Reset between them): the first times the whole loop with
-    one clock (the step cost: total / steps), the second times every call (median, p99).
+    Two passes on one instance (fmi2Reset between them): the first, the FMU's step cost (the
+    limit), runs the steps from C the way the master's compiled loop does and times them with one
+    clock (total / steps); the second calls every function from Python through ctypes (the
+    master's old calling convention, ``calls``) and times each call (median, p99: a breakdown of
+    where the time goes, ctypes' own ~0.3 us per call included).
     """
     import numpy as np
 
@@ -333,20 +385,10 @@ def _case_fmu_cost(spec):
                        spec.get("calls", "raw"), spec.get("outputs"))
     set_real, get_real, do_step, c, vr_in, n_in, vr_out, n_out, y_ptr, nin = d.args
     rows, times, one = d.rows, d.times, d.one
-    # pass 1: the whole loop, one clock
+    # pass 1: the whole loop from C, one clock
     d.initialize()
-    c0 = time.thread_time()
-    t0 = time.perf_counter()
-    for k in range(n):
-        s1 = set_real(c, vr_in, n_in, rows[k]) if nin else 0
-        s2 = get_real(c, vr_out, n_out, y_ptr)
-        t, dt = times[k]
-        s3 = do_step(c, t, dt, one)
-        if s1 > 1 or s2 > 1 or s3 > 1:
-            d.fail(k, s1, s2, s3)
-    total = time.perf_counter() - t0
-    cpu = time.thread_time() - c0
-    # pass 2: every call timed
+    total, cpu = _replay_in_c([d], n, float(spec["step_size"]))
+    # pass 2: every call from Python, timed
     d.fmu.reset()
     d.initialize()
     clock = time.perf_counter_ns
@@ -373,6 +415,7 @@ def _case_fmu_cost(spec):
                 "mean_us": float(us.mean())}
 
     out = {"model": d.md.modelName, "steps": n, "total_s": total, "cpu_s": cpu, "step_mean_us": total / n * 1e6,
+           "loop": "c",
            "doStep": stats(t_step), "getReal": stats(t_get), "sample": stats(t_set + t_get + t_step),
            "inputs": d.nin, "outputs": d.nout, "calls": d.calls}
     if d.nin:
@@ -382,9 +425,9 @@ def _case_fmu_cost(spec):
 
 def _case_fmu_lockstep(spec):
     """Every component's FMU in one process, stepped in lockstep with replayed inputs, no master:
-    the same calls as the FMUs driven alone, interleaved as any single-process master must.
-    Interleaving costs by itself (the FMUs evict each other's code and data from the caches;
-    measured: pythonfmu ~1.35x the sum alone, native ~1.1x)."""
+    the same calls as the FMUs driven alone (from C, as the limit), interleaved as any
+    single-process master must. Interleaving costs by itself (the FMUs evict each other's code
+    and data from the caches)."""
     from ssp.package import SSPPackage
 
     data, col, n = _recorded(spec)
@@ -393,20 +436,7 @@ def _case_fmu_lockstep(spec):
                   for name in pkg.components]
     for d in driven:
         d.initialize()
-    args = [d.args + (d.rows, d) for d in driven]
-    times, one = driven[0].times, driven[0].one
-    c0 = time.process_time()
-    t0 = time.perf_counter()
-    for k in range(n):
-        t, dt = times[k]
-        for set_real, get_real, do_step, c, vr_in, n_in, vr_out, n_out, y_ptr, nin, rows, d in args:
-            s1 = set_real(c, vr_in, n_in, rows[k]) if nin else 0
-            s2 = get_real(c, vr_out, n_out, y_ptr)
-            s3 = do_step(c, t, dt, one)
-            if s1 > 1 or s2 > 1 or s3 > 1:
-                d.fail(k, s1, s2, s3)
-    total = time.perf_counter() - t0
-    cpu = time.process_time() - c0
+    total, cpu = _replay_in_c(driven, n, float(spec["step_size"]))
     for d in driven:
         d.close()
     return {"wall_s": total, "run_s": total, "run_cpu_s": cpu, "steps": n, "components": [d.name for d in driven]}
@@ -509,7 +539,7 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
         ssp_dir = Path(ssp_dir)
         result["settings"]["ssp_dir"] = str(ssp_dir)
         for system in systems:
-            ssp = Path((ssp_paths or {}).get(system) or ssp_dir / SYSTEMS[system][0])
+            ssp = built = Path((ssp_paths or {}).get(system) or ssp_dir / SYSTEMS[system][0])
             if SYSTEMS[system][2] == "fixed_time":
                 # every route times the paper's law, the FMUs' defaults (fmpy ignores the binding
                 # and the floor uses the defaults): FTLM.ssp binds robust-simulation, so the
@@ -518,13 +548,13 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
 
                 if ssp.is_file() and "paper-simulation" in variant_names(ssp):
                     ssp = with_default_variant(ssp, "paper-simulation", tmp / f"{system}_{ssp.name}")
-            sysres: dict = {"ssp": str(ssp), "label": SYSTEMS[system][1], "tools": {}}
+            sysres: dict = {"ssp": str(ssp), "foreign_ssp": str(built), "label": SYSTEMS[system][1], "tools": {}}
             result["systems"][system] = sysres
             if not ssp.is_file():
                 sysres["not_built"] = f"{ssp} not built"
                 log(f"ftlm bench: {SYSTEMS[system][1]}: {ssp} not built, skipped")
                 continue
-            _bench_system(system, ssp, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log)
+            _bench_system(system, ssp, built, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log)
     result["targets"] = _targets(result)
     result["elapsed_s"] = time.time() - started
     write_text(out_dir / "bench.json", json.dumps(result, indent=2) + "\n")
@@ -532,32 +562,33 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
     return result
 
 
-def _bench_system(system, ssp, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log):
+def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log):
+    """``ssp``: what our routes time (the fixed-time systems: the paper's law); ``foreign_ssp``:
+    the SSP as built, which fmpy and libcosim run (and ftlm run again, to compare, if it differs)."""
     native = system.endswith("_native")
     record = tmp / f"record_{system}.npz"
-    short = min(stop_time, FOREIGN_STOP_TIME.get(_law(system), stop_time))
     run_tools = [t for t in tools if t in RUN_TOOLS or t in FOREIGN_TOOLS or t == "fmu_lockstep"
                  or (t == "floor" and not native)]
     if ("fmu_cost" in tools or "fmu_lockstep" in tools) and "ftlm_run_memory" not in run_tools:
         run_tools.insert(0, "ftlm_run_memory")   # the recorded inputs of the FMU costs
     steps = round(stop_time / step_size)
     for tool in run_tools:
-        stop = short if tool in FOREIGN_TOOLS else stop_time
         first = {"record": str(record)} if tool == "ftlm_run_memory" else {}
         every = {"record": str(record), "steps": steps} if tool == "fmu_lockstep" else {}
         if every and not record.is_file():
             sysres["tools"][tool] = {"stop_time": stop, "error": "no recorded run (ftlm run in memory failed)",
                                      "wall_s": [], "median_wall_s": None, "load_1min": []}
             continue
-        sysres["tools"][tool] = _measure(tool, system, ssp, stop, step_size, repeats, tmp, timeout, log, first,
-                                         every)
-    if short < stop_time and any(t in tools for t in FOREIGN_TOOLS):
-        # the same span through our master, for the comparison with the foreign tools: with the
-        # CSV, and in memory (libcosim records nothing, fmpy records in memory)
-        sysres["ftlm_run_at_foreign_stop_time"] = _measure("ftlm_run", system, ssp, short, step_size, repeats,
-                                                           tmp, timeout, log)
-        sysres["ftlm_run_memory_at_foreign_stop_time"] = _measure("ftlm_run_memory", system, ssp, short,
-                                                                  step_size, repeats, tmp, timeout, log)
+        route_ssp = foreign_ssp if tool in FOREIGN_TOOLS else ssp
+        sysres["tools"][tool] = _measure(tool, system, route_ssp, stop_time, step_size, repeats, tmp, timeout, log,
+                                         first, every)
+    if Path(foreign_ssp) != Path(ssp) and any(t in tools for t in FOREIGN_TOOLS):
+        # the foreign tools' SSP through our master, for the comparison: with the CSV, and in
+        # memory (libcosim records nothing, fmpy records in memory)
+        sysres["ftlm_run_as_foreign"] = _measure("ftlm_run", system, foreign_ssp, stop_time, step_size, repeats,
+                                                 tmp, timeout, log)
+        sysres["ftlm_run_memory_as_foreign"] = _measure("ftlm_run_memory", system, foreign_ssp, stop_time,
+                                                        step_size, repeats, tmp, timeout, log)
     if "fmu_cost" in tools:
         sysres["fmu_cost"] = _fmu_costs(system, ssp, record, stop_time, step_size, repeats, tmp, timeout, log)
         if _law(system) == "fixed_time" and "controller" in sysres["fmu_cost"]["components"]:
@@ -681,8 +712,8 @@ def _ratios(sysres):
             r[f"{tool}_over_lockstep"] = e["median_run_s"] / lockstep["median_run_s"]
     base = sysres["tools"].get("ftlm_run", {}).get("median_wall_s")
     base_memory = sysres["tools"].get("ftlm_run_memory", {}).get("median_wall_s")
-    short = (sysres.get("ftlm_run_at_foreign_stop_time") or {}).get("median_wall_s")
-    short_memory = (sysres.get("ftlm_run_memory_at_foreign_stop_time") or {}).get("median_wall_s")
+    short = (sysres.get("ftlm_run_as_foreign") or {}).get("median_wall_s")
+    short_memory = (sysres.get("ftlm_run_memory_as_foreign") or {}).get("median_wall_s")
     floor = sysres["tools"].get("floor", {}).get("median_wall_s")
     for tool in FOREIGN_TOOLS:
         v = sysres["tools"].get(tool, {}).get("median_wall_s")
@@ -725,7 +756,7 @@ def _targets(res) -> list[dict]:
     def loads(entry, *tools):
         out = []
         for t in tools:
-            own = t.startswith(("fmu_cost", "controller_sample", "ftlm_run_at", "ftlm_run_memory_at"))
+            own = t.startswith(("fmu_cost", "controller_sample", "ftlm_run_as", "ftlm_run_memory_as"))
             e = entry.get(t) if own else entry.get("tools", {}).get(t)
             if not e:
                 continue
@@ -748,20 +779,20 @@ def _targets(res) -> list[dict]:
         check("native_run_wall_s", nat, nat_run.get("median_wall_s"), lambda v: v <= 0.2, loads(nat, "ftlm_run")),
         check("native_run_stepping_s", nat, nat_run.get("median_run_s"), lambda v: v <= 0.2, loads(nat, "ftlm_run")),
         check("native_libcosim_over_ftlm_run", nat, nat.get("ratios", {}).get("libcosim_over_ftlm_run"),
-              lambda v: v > 1, loads(nat, "libcosim", "ftlm_run_at_foreign_stop_time")),
+              lambda v: v > 1, loads(nat, "libcosim", "ftlm_run_as_foreign")),
         check("native_fmpy_over_ftlm_run", nat, nat.get("ratios", {}).get("fmpy_over_ftlm_run"),
-              lambda v: v > 1, loads(nat, "fmpy", "ftlm_run_at_foreign_stop_time")),
+              lambda v: v > 1, loads(nat, "fmpy", "ftlm_run_as_foreign")),
         check("native_libcosim_over_ftlm_run_memory", nat,
               nat.get("ratios", {}).get("libcosim_over_ftlm_run_memory"), lambda v: v > 1,
-              loads(nat, "libcosim", "ftlm_run_memory_at_foreign_stop_time")),
+              loads(nat, "libcosim", "ftlm_run_memory_as_foreign")),
         check("native_fmpy_over_ftlm_run_memory", nat, nat.get("ratios", {}).get("fmpy_over_ftlm_run_memory"),
-              lambda v: v > 1, loads(nat, "fmpy", "ftlm_run_memory_at_foreign_stop_time")),
+              lambda v: v > 1, loads(nat, "fmpy", "ftlm_run_memory_as_foreign")),
         check("native_controller_sample_median_us", nat, (ctrl.get("sample") or {}).get("median_us"),
               lambda v: v <= 10, loads(nat, "controller_sample_fmpy"), ctrl_why, any_span=True),
         check("pythonfmu_realtime_factor", py, py_run.get("realtime_factor"), lambda v: v >= 10,
               loads(py, "ftlm_run")),
         check("pythonfmu_fmpy_over_ftlm_run", py, py.get("ratios", {}).get("fmpy_over_ftlm_run"),
-              lambda v: v >= 2, loads(py, "fmpy", "ftlm_run_at_foreign_stop_time")),
+              lambda v: v >= 2, loads(py, "fmpy", "ftlm_run_as_foreign")),
     ]
 
 
@@ -787,7 +818,7 @@ def markdown(res) -> str:
         f"Closed loop {s['stop_time']:g} s at h = {s['step_size'] * 1e3:g} ms, median of {s['repeats']} run(s), "
         "each in a fresh process. Wall = the whole call from Python (SSP opened, FMUs loaded); stepping = "
         "initialization, the loop and the result file. Limit = the FMUs' own step costs added up (each FMU "
-        "driven alone with the master's calls, inputs replayed from the recorded closed loop). CPU = process "
+        "driven alone from C with the master's calls, inputs replayed from the recorded closed loop). CPU = process "
         "time of the stepping (the CSV formatter thread included) and thread time of the FMUs driven alone: "
         "on a shared machine the CPU ratio is the steadier one. Lockstep = the same FMU calls with the same "
         "replayed inputs, the FMUs interleaved step by step in one process and no master: what interleaving "
@@ -813,16 +844,16 @@ def markdown(res) -> str:
                          f"{_fmt(ratios.get(f'{tool}_over_fmu_cost'), '.2f')} | "
                          f"{_fmt(ratios.get(f'{tool}_over_lockstep'), '.2f')} | {_fmt(e.get('median_run_cpu_s'))} | "
                          f"{_fmt(ratios.get(f'{tool}_over_fmu_cost_cpu'), '.2f')} | {_load_range(e.get('load_1min'))} |")
-        for key, tool in (("ftlm_run_at_foreign_stop_time", "ftlm_run"),
-                          ("ftlm_run_memory_at_foreign_stop_time", "ftlm_run_memory")):
+        for key, tool in (("ftlm_run_as_foreign", "ftlm_run"),
+                          ("ftlm_run_memory_as_foreign", "ftlm_run_memory")):
             short = sr.get(key)
             if not short:
                 continue
             if short.get("error"):
-                lines.append(f"| {label} | {TOOL_LABEL[tool]} (span of fmpy and libcosim) | {short['stop_time']:g} | "
+                lines.append(f"| {label} | {TOOL_LABEL[tool]} (the SSP as built, as fmpy and libcosim run it) | {short['stop_time']:g} | "
                              f"failed: {short['error']} | | | | | | | |")
                 continue
-            lines.append(f"| {label} | {TOOL_LABEL[tool]} (span of fmpy and libcosim) | {short['stop_time']:g} | "
+            lines.append(f"| {label} | {TOOL_LABEL[tool]} (the SSP as built, as fmpy and libcosim run it) | {short['stop_time']:g} | "
                          f"{_fmt(short.get('median_wall_s'))} | {_fmt(short.get('median_run_s'))} | "
                          f"{_fmt(short.get('realtime_factor'), '.1f')} | - | - | {_fmt(short.get('median_run_cpu_s'))} | - | "
                          f"{_load_range(short.get('load_1min'))} |")
@@ -841,12 +872,15 @@ def markdown(res) -> str:
     if parts:
         lines += ["", "ftlm run's wall beyond the stepping, opening (SSP read and checked, FMUs extracted and "
                   "instantiated) + closing (FMUs freed, the extraction folder removed): " + "; ".join(parts) + "."]
-    lines += ["", "fmpy and libcosim couple the FMUs with a one-step delay, which makes the paper's fixed-time "
-              "loop diverge (after 2-5 s under fmpy): on the fixed-time systems they run the first "
-              f"{FOREIGN_STOP_TIME['fixed_time']:g} s with controller.barrier_guard = 1 and are compared with "
-              "ftlm run over the same span.", ""]
-    lines += ["Per FMU, driven alone (inputs replayed from the closed loop), per step setReal -> getReal -> doStep "
-              "(medians of the per-call times; step = the whole loop's time / steps):", "",
+    lines += ["", "fmpy and libcosim couple the FMUs with a one-step delay, under which the paper's fixed-time "
+              "law diverges; on the fixed-time systems they run the SSP as built (it binds robust-simulation, "
+              "which survives that coupling; fmpy gets the bound values as its parameter set) over the full span, "
+              "and are compared with ftlm run of that same SSP (the rows marked 'the SSP as built'); the other "
+              "routes time the paper's law (paper-simulation).", ""]
+    lines += ["Per FMU, driven alone (inputs replayed from the closed loop), per step setReal -> getReal -> doStep. "
+              "Step = the whole loop run from C as the master's compiled loop runs it, over the steps (the limit); "
+              "the per-call medians / p99 are a second pass calling each function from Python through ctypes "
+              "(calls: raw = argument-free ctypes functions, fmpy = fmpy's prototypes), ctypes' cost included:", "",
               "| system | component | FMU | calls | step [us] | setReal [us] med / p99 | getReal [us] | doStep [us] | "
               "sample [us] med / p99 | load |",
               "|---|---|---|---|---:|---:|---:|---:|---:|---:|"]

@@ -873,6 +873,9 @@ class _CsvWriter(_BlockWriter):
     """
 
     MAX_PENDING = 8
+    # one formatter thread: two did not run faster on 2 cores (measured with the compiled loop,
+    # docs/performance.md): the stepping thread and the formatter already fill both
+    FORMATTERS = 1
 
     def __init__(self, path, columns, layout, inputs=()):
         from concurrent.futures import ThreadPoolExecutor
@@ -895,7 +898,7 @@ class _CsvWriter(_BlockWriter):
         except BaseException:
             self._file.discard()
             raise
-        self._formatter = ThreadPoolExecutor(max_workers=1, thread_name_prefix="ftlm-csv")
+        self._formatter = ThreadPoolExecutor(max_workers=self.FORMATTERS, thread_name_prefix="ftlm-csv")
         from .result_rows import warm_up
 
         self._formatter.submit(warm_up)

@@ -78,3 +78,28 @@ def test_targets_are_judged_only_for_the_stated_span():
     assert short["native_run_wall_s"]["value"] == 0.19 and short["native_run_wall_s"]["ok"] is None
     assert "not judged" in short["native_run_wall_s"]["note"]
     assert short["native_controller_sample_median_us"]["ok"] is True      # a per-sample figure: any span
+
+
+def test_bench_lockstep_from_c_and_the_foreign_tools_on_the_ssp_as_built(tmp_path, built_products):
+    """fmpy and libcosim run the fixed-time SSP as built (it binds robust-simulation), the whole
+    span, and are compared with ftlm run of that same SSP; the lockstep row comes from C."""
+    import pytest
+
+    if "FTLM_native" not in built_products:
+        pytest.skip("the native FMUs need a C compiler")
+    out = tmp_path / "bench"
+    res = bench.run_bench(out_dir=out, repeats=1, stop_time=0.02, ssp_dir=built_products["FTLM"].parent,
+                          tools=("fmu_lockstep", "fmpy", "libcosim"), systems=("fixed_time_native",),
+                          log=lambda msg: None)
+    nat = res["systems"]["fixed_time_native"]
+    assert nat["foreign_ssp"] == str(built_products["FTLM_native"]) and nat["ssp"] != nat["foreign_ssp"]
+    for tool in ("fmu_lockstep", "fmpy", "libcosim"):
+        assert "error" not in nat["tools"][tool], nat["tools"][tool]
+        assert nat["tools"][tool]["stop_time"] == 0.02
+    assert nat["tools"]["fmu_lockstep"]["median_run_s"] > 0
+    for key in ("ftlm_run_as_foreign", "ftlm_run_memory_as_foreign"):
+        assert nat[key]["stop_time"] == 0.02 and nat[key]["median_wall_s"] > 0
+    ratios = nat["ratios"]
+    assert ratios["libcosim_over_ftlm_run"] == (nat["tools"]["libcosim"]["median_wall_s"]
+                                                / nat["ftlm_run_as_foreign"]["median_wall_s"])
+    assert "the SSP as built" in (out / "bench.md").read_text()

@@ -116,6 +116,23 @@ def _members(wheel: Path) -> list[str]:
         return [n for n in zf.namelist() if not n.endswith("/")]
 
 
+def _compiled(names) -> list[str]:
+    """The compiled stepping loop among ``names`` (ftlm_cosim/_stepping.<python tag>-<platform>.so)."""
+    return [n for n in names if n.startswith("ftlm_cosim/_stepping.") and not n.endswith(".c")]
+
+
+def test_wheel_is_platform_specific_with_the_compiled_stepping_loop(dist):
+    """The master's stepping loop is C (ftlm_cosim/stepping.c), compiled when the wheel is built:
+    the wheel is for this Python and platform, not py3-none-any."""
+    import sysconfig
+
+    _sdist, wheel = dist
+    python_tag, abi_tag, platform_tag = wheel.name[:-len(".whl")].split("-")[-3:]
+    assert python_tag == f"cp{sys.version_info[0]}{sys.version_info[1]}" and abi_tag == python_tag
+    assert platform_tag == sysconfig.get_platform().replace("-", "_").replace(".", "_")
+    assert _compiled(_members(wheel)) == [f"ftlm_cosim/_stepping{sysconfig.get_config_var('EXT_SUFFIX')}"]
+
+
 def test_wheel_holds_our_packages_with_their_data_and_no_tests(dist):
     _sdist, wheel = dist
     names = _members(wheel)
@@ -123,11 +140,13 @@ def test_wheel_holds_our_packages_with_their_data_and_no_tests(dist):
     version = _project_version()
     assert tops == PACKAGES | {f"ftlm-{version}.dist-info"}, sorted(tops)
     # every file of our package folders ships (code and data: C sources, headers, model
-    # descriptions, example specs); a file the wheel lacks would be missing at run time
-    shipped = {n for n in names if n.split("/")[0] in PACKAGES}
+    # descriptions, example specs), and the compiled stepping loop built from one of them;
+    # a file the wheel lacks would be missing at run time
+    shipped = {n for n in names if n.split("/")[0] in PACKAGES} - set(_compiled(names))
     in_tree = {f for f in _source_files() if f.split("/")[0] in PACKAGES}
     assert shipped == in_tree, {"missing from the wheel": sorted(in_tree - shipped),
                                 "not in the tree": sorted(shipped - in_tree)}
+    assert "ftlm_cosim/stepping.c" in names
     from ftlm_native.build import NATIVE_MODELS
 
     for model in NATIVE_MODELS:
@@ -142,9 +161,12 @@ def test_sdist_holds_the_same_sources_and_no_tests(dist):
     with tarfile.open(sdist) as tf:
         names = [m.name.split("/", 1)[1] for m in tf.getmembers() if m.isfile()]
     assert not [n for n in names if n.startswith("tests/")]
-    assert {"pyproject.toml", "README.md"} <= set(names)
-    assert {n for n in names if n.split("/")[0] in PACKAGES} == {n for n in _members(wheel)
-                                                                  if n.split("/")[0] in PACKAGES}
+    assert {"pyproject.toml", "setup.py", "README.md"} <= set(names)
+    # the sources, not the compiled loop (built from ftlm_cosim/stepping.c at install)
+    assert not _compiled(names) and "ftlm_cosim/stepping.c" in names
+    members = _members(wheel)
+    assert {n for n in names if n.split("/")[0] in PACKAGES} == {n for n in members if n.split("/")[0] in PACKAGES
+                                                                  } - set(_compiled(members))
 
 
 def test_installed_packages_come_from_the_wheel_not_the_checkout(venv):
@@ -153,6 +175,9 @@ def test_installed_packages_come_from_the_wheel_not_the_checkout(venv):
     files = json.loads(venv.run(str(venv.python), "-c", code).stdout)
     for package, path in files.items():
         assert Path(path).resolve().is_relative_to(venv.root.resolve()), (package, path)
+    # the compiled stepping loop is the wheel's too
+    code = "from ftlm_cosim.stepping import library_path; print(library_path())"
+    assert Path(venv.run(str(venv.python), "-c", code).stdout.strip()).resolve().is_relative_to(venv.root.resolve())
     assert venv.ftlm("--version").stdout.strip() == f"ftlm {_project_version()}"
 
 
