@@ -312,11 +312,11 @@ class Simulation:
             # our own safe_extract (limits, no traversal, no symlinks), not fmpy.extract; the
             # folder is named by position (a component name is untrusted text: "../x")
             unzipdir = pkg.root / ".fmus" / f"{i}_{_safe_folder_name(name)}"
-            pkg.extract_component(name, unzipdir)
+            folder = platform_tuple if fmi_major(spec.model_description) == 3 else platform
+            pkg.extract_component(name, unzipdir, binaries=folder)
             # the library fmpy will dlopen must be a file inside this FMU's folder (the package
             # checked the modelIdentifier; this also covers what the extraction produced)
             identifier = spec.model_description.coSimulation.modelIdentifier
-            folder = platform_tuple if fmi_major(spec.model_description) == 3 else platform
             library = (unzipdir / "binaries" / folder / f"{identifier}{sharedLibraryExtension}").resolve()
             if not library.is_relative_to(unzipdir.resolve()) or not library.is_file():
                 raise FtlmError(f"component {name}: {spec.source} has no library binaries/{folder}/"

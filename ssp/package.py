@@ -158,13 +158,14 @@ def read_member(zf: zipfile.ZipFile, archive, name: str, limit: int = MAX_MEMBER
     return data
 
 
-def safe_extract(archive: Path, dest: Path, max_bytes: int = MAX_UNPACKED_BYTES) -> int:
+def safe_extract(archive: Path, dest: Path, max_bytes: int = MAX_UNPACKED_BYTES, only=None) -> int:
     """Extract a zip, rejecting traversal, absolute paths, symlinks, duplicates, bombs.
 
     Used for the SSP and for every FMU in it (ftlm_cosim.master), instead of
     fmpy.extract, which checks only for backslashes, drive letters and a
     leading slash and has no size limit.  The caller removes ``dest``
-    (also on error). Returns the number of bytes written.
+    (also on error). ``only``: a predicate on member names; the others are
+    checked like every member but not written. Returns the number of bytes written.
     """
     try:
         zf = zipfile.ZipFile(archive)
@@ -177,6 +178,8 @@ def safe_extract(archive: Path, dest: Path, max_bytes: int = MAX_UNPACKED_BYTES)
     with zf:
         infos = check_members(zf, archive, max_bytes)
         for info in infos:
+            if only is not None and not only(info.filename):
+                continue
             target = dest.joinpath(*PurePosixPath(info.filename).parts)
             if not target.resolve().is_relative_to(root):
                 raise FtlmError(f"{archive}: member {info.filename!r}: path escapes the package")
@@ -349,15 +352,24 @@ class SSPPackage:
             self.close()
             raise
 
-    def extract_component(self, name: str, dest: Path) -> Path:
+    def extract_component(self, name: str, dest: Path, binaries: str | None = None) -> Path:
         """Extract component ``name``'s FMU into ``dest`` (our safe_extract), within what is left
-        of the package's MAX_EXTRACTED_BYTES; the folder is removed with the package."""
+        of the package's MAX_EXTRACTED_BYTES; the folder is removed with the package.
+
+        ``binaries`` (a platform folder such as ``linux64``): extract only what running the FMU
+        needs, its modelDescription.xml, ``binaries/<binaries>/`` and ``resources/`` (the only
+        folder an FMU may read at run time): no sources, documentation or other platforms'
+        libraries to write and remove again (every member is still checked)."""
         comp = self.components[name]
         left = MAX_EXTRACTED_BYTES - self._extracted
         if comp.unpacked_bytes > left:
             raise FtlmError(f"{self.path.name}: component {name}: extracting {comp.source} would pass the "
                             f"limit of {MAX_EXTRACTED_BYTES} bytes unpacked for the whole package")
-        self._extracted += safe_extract(comp.fmu_path, dest, left)
+        only = None
+        if binaries is not None:
+            prefixes = (f"binaries/{binaries}/", "resources/")
+            only = lambda member: member == "modelDescription.xml" or member.startswith(prefixes)  # noqa: E731
+        self._extracted += safe_extract(comp.fmu_path, dest, left, only)
         return Path(dest)
 
     # -- context manager ------------------------------------------------------------------

@@ -1,3 +1,4 @@
+import zipfile
 import numpy as np
 import pytest
 from fmpy.util import read_csv
@@ -127,3 +128,25 @@ def test_parse_override():
     for bad in ("K11_1=3", "controller.K11_1", "controller.K11_1=", ".x=1"):
         with pytest.raises(FtlmError):
             parse_override(bad)
+
+
+@pytest.mark.parametrize("system", ["FTLM.ssp", "FTLM_native.ssp", "FTLM_fmi3.ssp"])
+def test_fmus_extracted_with_only_what_they_run_on(built_products, system):
+    """Each FMU's folder holds its modelDescription.xml, this platform's binaries and its
+    resources, nothing else: no sources, documentation or other platforms' libraries to write
+    and remove on every opening (the pythonfmu FMUs also carry a win64 library)."""
+    from fmpy import platform, platform_tuple
+
+    with Simulation(built_products[system.removesuffix(".ssp")]) as sim:
+        for c in sim._comps:
+            folder = platform_tuple if c.fmi_version == 3 else platform
+            top = {p.name for p in c.unzipdir.iterdir()}
+            assert top <= {"modelDescription.xml", "binaries", "resources"}, (c.name, top)
+            assert [p.name for p in (c.unzipdir / "binaries").iterdir()] == [folder]
+            with zipfile.ZipFile(c.spec.fmu_path) as z:
+                wanted = {n for n in z.namelist() if not n.endswith("/") and (
+                    n == "modelDescription.xml" or n.startswith((f"binaries/{folder}/", "resources/")))}
+                assert len(wanted) < len([n for n in z.namelist() if not n.endswith("/")])   # something was left out
+            got = {p.relative_to(c.unzipdir).as_posix() for p in c.unzipdir.rglob("*") if p.is_file()}
+            assert got == wanted
+        assert sim.run(stop_time=0.01).rows == 11
