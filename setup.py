@@ -24,8 +24,10 @@ class BuildPlainLibrary(build_ext):
 
 
 # -O2 after Python's own -O3; -ffp-contract=off: no fused multiply-add, so the loop's
-# y * factor + offset rounds twice as numpy does (the results are compared bit for bit)
+# y * factor + offset rounds twice as numpy does (the results are compared bit for bit).
+# optional: without a C compiler the install still succeeds (setuptools warns), and a run
+# says in one line that the loop is missing and to reinstall with a C compiler
 STEPPING = Extension("ftlm_cosim._stepping", sources=["ftlm_cosim/stepping.c"],
-                     extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"])
+                     extra_compile_args=["-O2", "-ffp-contract=off", "-fno-fast-math"], optional=True)
 
 setup(ext_modules=[STEPPING], cmdclass={"build_ext": BuildPlainLibrary})
