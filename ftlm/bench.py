@@ -512,7 +512,7 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
             ssp = Path((ssp_paths or {}).get(system) or ssp_dir / SYSTEMS[system][0])
             if SYSTEMS[system][2] == "fixed_time":
                 # every route times the paper's law, the FMUs' defaults (fmpy ignores the binding
-                # and the floor uses the defaults): FTLM.ssp binds robust-simulation, so the
+                # and the floor uses the defaults): FTLM.ssp binds robust-shaped, so the
                 # routes that read the binding run its paper-simulation variant
                 from ssp.variants import variant_names, with_default_variant
 

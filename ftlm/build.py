@@ -83,7 +83,7 @@ def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> d
             system = {name.removesuffix("_fmi3"): path for name, path in ssps[version].items()}
             with tempfile.TemporaryDirectory(prefix="ftlm-cross-check-") as tmp:
                 # bundles are recorded at the FMUs' default parameters: FTLM.ssp binds
-                # robust-simulation, its paper-simulation variant binds exactly the defaults
+                # robust-shaped, its paper-simulation variant binds exactly the defaults
                 system["FTLM"] = with_default_variant(system["FTLM"], "paper-simulation",
                                                       Path(tmp) / Path(system["FTLM"]).name)
                 # native model -> (an SSP with it in a component's place, that component)

@@ -10,7 +10,9 @@ maybe overrides). The run names say what each is:
   feedback (the composite output of ftlm_controller.variants, retuned);
 * ``psf_feedback``: ``FTLM_PSF.ssp`` with the same tuned set: PSF (the paper's gains) plus
   the same deflection feedback (the same beta, gamma);
-* ``*_shaped``: the same on the input-shaped reference of the scenario's plant.
+* ``*_shaped``: the same on the input-shaped reference of the scenario's plant;
+* scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (FTLM.ssp's default), every run
+  on the shaped reference.
 
 Each scenario's ``comparisons`` pit a run against a baseline run on a list of targets
 (``TARGETS``). Metrics (ftlm_analysis.metrics) use the plant's true state (``plant.*_true``);
@@ -166,6 +168,17 @@ SCENARIOS: dict[str, Scenario] = {
         "paper Section 5 experiment on the virtual rig, both controllers on the input-shaped reference",
         "compare-virtual-rig-shaped", paper.EXPERIMENT, _shaped_runs("virtual-rig-shaped"),
         (Comparison("fixed_time_as_written", "psf", "paper"),)),
+    "robust-shaped": Scenario(
+        "paper Section 4 simulation, the fixed-time set that works in every importer (robust-shaped, FTLM.ssp's "
+        "default) against PSF, both on the input-shaped reference", "compare-robust-shaped",
+        paper.SIMULATION,
+        {**_shaped_runs("shaped"),
+         "fixed_time": Run("FTLM.ssp", "robust-shaped",
+                           "fixed-time + deflection feedback (robust-shaped), shaped reference")},
+        (Comparison("fixed_time", "psf", "paper-simulation"),
+         Comparison("fixed_time_as_written", "psf", "paper-simulation")),
+        note="`robust-shaped` was tuned on other shaped references (ftlm/robust_tuning.py), never on this one; "
+             "under Jacobi coupling: `python -m ftlm.robust_tuning score --set robust-shaped` (docs/ssp.md)."),
     "paper-decoupled": Scenario(
         "paper Section 4 simulation on a decoupled, light, stiff link 2 (h = 0, J2 = 0.0064, Ks2 = 6.9)",
         "compare-paper-decoupled", paper.SIMULATION,

@@ -65,9 +65,25 @@ def _set(**pairs) -> dict[str, float]:
 _DEADZONE = {"plant.b_r1": 1.0, "plant.b_r2": 1.0, "plant.b_l1": -1.0, "plant.b_l2": -1.0}
 # The law as written (ftlm_controller.variants, variant 0), stated explicitly: a selected set
 # replaces the bound one name by name (docs/ssp.md), so every set must name what the default
-# set (robust-simulation, variant 1) names.
+# set (robust-shaped: variant 1, a shaped reference) names.
 _AS_WRITTEN = {"controller.variant": 0, "controller.beta_1": 0.0, "controller.beta_2": 0.0,
                "controller.gamma_1": 0.0, "controller.gamma_2": 0.0}
+
+
+
+def _unshaped_reference() -> dict[str, float]:
+    """The reference's shaper parameters at the FMU's defaults (no shaper), stated explicitly for
+    the same reason as ``_AS_WRITTEN``: the default set (robust-shaped) shapes the reference, and
+    a selected set must switch that off, not inherit it."""
+    import dataclasses
+
+    from ftlm_controller.reference import ReferenceParams
+
+    return {f"reference.{f.name}": f.default for f in dataclasses.fields(ReferenceParams)
+            if f.name.startswith(("mode1_", "mode2_", "ei_tolerance"))}
+
+
+_UNSHAPED = _unshaped_reference()
 
 PAPER_SIMULATION: dict[str, float] = {
     **_set(
@@ -79,6 +95,7 @@ PAPER_SIMULATION: dict[str, float] = {
         K1=(50, 100), K2=(0.8, 0.5),
     ),
     **_AS_WRITTEN,
+    **_UNSHAPED,
     **_DEADZONE,
 }
 
@@ -92,6 +109,7 @@ PAPER_EXPERIMENT: dict[str, float] = {
         K1=(80, 160), K2=(1, 2),
     ),
     **_AS_WRITTEN,
+    **_UNSHAPED,
     **_DEADZONE,  # not restated in Section 5.2: Section 4.1 values
 }
 
@@ -197,6 +215,25 @@ _ROBUST_FIXED_TIME: dict[str, float] = {
 }
 ROBUST_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_ROBUST_FIXED_TIME}
 
+# Issue 14 item 3: the law on the composite output on the shaped reference (the shaper of
+# `shaped`, matched to the plant), tuned to survive Jacobi coupling at 1 and 2 ms AND meet ftlm
+# compare's current paper-simulation targets against PSF on the same shaped reference: the
+# search `python -m ftlm.robust_tuning search --for robust-shaped` (seed 1, 150 ES steps, 859 runs,
+# 499 s; J = 0.7613 on the shaped tuning references, every target held on each of them), from
+# robust-simulation's values, on the shaped tuning references only (never the paper's); values
+# rounded to 4 significant digits (J unchanged). Scored once afterwards on the paper's shaped
+# reference (`score --set robust-shaped`): every target holds under both couplings at 1 and 2 ms. k_b and the RBF widths stay the paper's; plant and PSF
+# as in paper-simulation.
+_ROBUST_SHAPED_FIXED_TIME: dict[str, float] = {
+    "controller.variant": 1,
+    **_pair("beta", -0.5827, 0.3439),
+    **_pair("gamma", 0.6217, 0.4899),
+    **_set(K11=(21.63, 16.22), K12=(21.27, 31.9), K21=(0.1328, 0.01328), K22=(1.929e-4, 1.929e-3),
+           vartheta1=(0.01617, 0.001617), vartheta2=(1.349, 1.349), mu=(0.04474, 0.04474),
+           Gamma=(5.136, 5.136), Gamma_tau=(5.136, 5.136), sigma=(1.914, 1.195), sigma_tau=(2.392, 1.914)),
+}
+ROBUST_SHAPED: dict[str, float] = {**PAPER_SIMULATION, **_ROBUST_SHAPED_FIXED_TIME, **matching_shaper(PAPER_SIMULATION)}
+
 PARAMETER_SETS: dict[str, dict[str, float]] = {
     "paper-simulation": PAPER_SIMULATION,
     "paper-experiment": PAPER_EXPERIMENT,
@@ -208,6 +245,7 @@ PARAMETER_SETS: dict[str, dict[str, float]] = {
     "paper-decoupled": PAPER_DECOUPLED,
     "paper-decoupled-shaped": PAPER_DECOUPLED_SHAPED,
     "robust-simulation": ROBUST_SIMULATION,
+    "robust-shaped": ROBUST_SHAPED,
 }
 
 # tuned set -> the paper's set it was tuned from (its plant, its PSF gains; the controller differs)
@@ -225,4 +263,6 @@ DESCRIPTIONS = {
     "paper-decoupled-shaped": "paper-decoupled with the reference input-shaped for its clamped-hub modes",
     "robust-simulation": "paper-simulation with the fixed-time law on a composite output, tuned on other references "
                          "to survive a one-step delay (Jacobi coupling) at 1 and 2 ms (ours)",
+    "robust-shaped": "robust-simulation's law on the input-shaped reference (the shaper of shaped), retuned on other "
+                     "shaped references to survive Jacobi coupling at 1 and 2 ms and meet the targets (ours)",
 }

@@ -37,12 +37,14 @@ __all__ = ["CONFIGURATIONS", "STEP_SIZES", "COUPLINGS", "robustness_spec", "robu
 #: key -> (label, SSP stem, parameter set, overrides). A configuration whose set the SSP does
 #: not ship is left out and named in the report (a set another branch adds runs here once it
 #: is shipped). The shaped rows are issue 15's input-shaped reference (ZVD + ZV at the plant's
-#: clamped-hub modes, parameter sets shaped, virtual-rig-shaped, paper-decoupled-shaped).
+#: clamped-hub modes, parameter sets shaped, virtual-rig-shaped, paper-decoupled-shaped,
+#: robust-shaped).
 CONFIGURATIONS = {
     "as-written": ("law as written (paper-simulation)", "FTLM", "paper-simulation", {}),
     "paper-experiment": ("law as written, Sec. 5.2 gains (paper-experiment)", "FTLM", "paper-experiment", {}),
     "tuned-simulation": ("variant, tuned-simulation", "FTLM", "tuned-simulation", {}),
-    "robust-simulation": ("variant, robust-simulation (FTLM.ssp's default)", "FTLM", "robust-simulation", {}),
+    "robust-simulation": ("variant, robust-simulation", "FTLM", "robust-simulation", {}),
+    "robust-shaped": ("variant, shaped reference, robust-shaped (FTLM.ssp's default)", "FTLM", "robust-shaped", {}),
     "shaped": ("law as written, shaped reference (shaped)", "FTLM", "shaped", {}),
     "paper-decoupled": ("law as written, decoupled link 2 (paper-decoupled)", "FTLM", "paper-decoupled", {}),
     "paper-decoupled-shaped": ("law as written, decoupled, shaped (paper-decoupled-shaped)", "FTLM",

@@ -21,12 +21,14 @@ _REFERENCE_SIGNALS = ("theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", 
 _MEASUREMENTS = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2")
 
 # The parameter sets each system ships (ftlm.parameter_sets); the first is bound by default.
-# FTLM binds robust-simulation: the fixed-time set that also survives the one-step delay of
-# other importers' (Jacobi) coupling at 1 and 2 ms (docs/ssp.md, "Which set FTLM.ssp binds");
-# the paper's law as written is the shipped set paper-simulation. FTLM_PSF binds the paper's set.
+# FTLM binds robust-shaped: the fixed-time set that survives the one-step delay of other
+# importers' (Jacobi) coupling at 1 and 2 ms and meets the paper-simulation targets against PSF
+# on the same (input-shaped) reference (docs/ssp.md, "Which set FTLM.ssp binds"); the paper's
+# law as written is the shipped set paper-simulation. FTLM_PSF binds the paper's set.
 _PARAMETER_SETS = ("paper-simulation", "paper-experiment", "virtual-rig", "tuned-simulation", "tuned-virtual-rig",
-                   "shaped", "virtual-rig-shaped", "paper-decoupled", "paper-decoupled-shaped", "robust-simulation")
-_FTLM_SETS = ("robust-simulation",) + _PARAMETER_SETS[:-1]
+                   "shaped", "virtual-rig-shaped", "paper-decoupled", "paper-decoupled-shaped", "robust-simulation",
+                   "robust-shaped")
+_FTLM_SETS = ("robust-shaped",) + _PARAMETER_SETS[:-1]
 
 _CONNECTIONS = (
     tuple(("reference", s, "controller", s) for s in _REFERENCE_SIGNALS)

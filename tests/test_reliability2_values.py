@@ -274,7 +274,7 @@ def test_ssv_values_that_fit_are_converted_exactly(tmp_path, sandbox, built_prod
 
 
 def test_bound_ssv_value_that_does_not_fit_fails_opening_the_package(tmp_path, sandbox, built_products):
-    # the set the SSD binds (FTLM.ssp: robust-simulation)
+    # the set the SSD binds (FTLM.ssp: robust-shaped)
     with SSPPackage(built_products["FTLM"]) as pkg:
         bound = pkg.bound_sets[0]
     with zipfile.ZipFile(built_products["FTLM"]) as zf:

@@ -1,4 +1,5 @@
-"""The set FTLM.ssp binds by default, robust-simulation (issue 14): a loop that works in every importer.
+"""robust-simulation (issue 14), FTLM.ssp's default binding until robust-shaped (tests/test_robust_shaped.py):
+a loop that works in every importer, on the plain reference.
 
 It was tuned on other references (ftlm/robust_tuning.py); here it is scored on the paper's
 reference over 20 s. Measured: completes under Gauss-Seidel and Jacobi coupling at 1 and 2 ms
@@ -26,15 +27,13 @@ ROBUST = PARAMETER_SETS["robust-simulation"]
 LAW_F1 = ["controller.f1_1", "controller.f1_2"]
 
 
-def test_ftlm_ssp_binds_robust_simulation_and_ships_the_paper_law(product):
+def test_ftlm_ssp_ships_robust_simulation_as_a_variant(product):
     with SSPPackage(product["FTLM"]) as pkg:
-        assert set(pkg.bound_sets) == {"robust-simulation"}   # system level and its component-level copies
-        assert "paper-simulation" in pkg.available_sets
-        assert pkg.parameter_values[("controller", "variant")].value == 1
-        # the paper's law is one selection away: --parameters paper-simulation resets every name
-        as_written = pkg.parameter_set_values("paper-simulation")
-        assert as_written[("controller", "variant")].value == 0
-        assert set(pkg.parameter_values) <= set(as_written)
+        assert "robust-simulation" in pkg.available_sets
+        values = pkg.parameter_set_values("robust-simulation")
+        assert values[("controller", "variant")].value == 1
+        assert values[("reference", "mode1_shaper_1")].value == 0   # the plain reference
+        assert set(pkg.parameter_values) <= set(values)   # selecting it resets every bound name
 
 
 # the targets it misses (see the module docstring); any other miss fails the test
@@ -60,22 +59,23 @@ def test_the_paper_targets_under_both_couplings(coupling, h):
     assert max(settling) < 1.1
 
 
-def test_the_default_binding_completes_20_s_in_libcosim_at_1_ms_without_touching_the_barrier(product):
+def test_it_completes_20_s_in_libcosim_at_1_ms_without_touching_the_barrier(product):
     ssp = product["FTLM"]
-    t, lc = run_libcosim(ssp, 20.0, None, signals=list(ANGLES) + LAW_F1 + ["controller.tau1"])
+    t, lc = run_libcosim(ssp, 20.0, None, signals=list(ANGLES) + LAW_F1 + ["controller.tau1"],
+                         parameter_set="robust-simulation")
     assert len(t) == 20000 and t[-1] == pytest.approx(20.0)
     k_b = [ROBUST["controller.k_b_1"], ROBUST["controller.k_b_2"]]
     margin = [float(np.min(k_b[j] - np.abs(lc[LAW_F1[j]]))) for j in range(2)]
     assert min(margin) > 0.35
-    ours = simulate(ssp, stop_time=20.0, progress=False, coupling="jacobi",
+    ours = simulate(ssp, stop_time=20.0, progress=False, coupling="jacobi", parameter_set="robust-simulation",
                     signals=list(ANGLES) + LAW_F1 + ["controller.tau1"])
     for i, name in enumerate(ours.columns[1:], start=1):
         assert np.array_equal(ours.data[1:, i], lc[name]), name
 
 
-def test_the_default_binding_completes_under_jacobi_at_2_ms(product):
+def test_it_completes_under_jacobi_at_2_ms(product):
     result = simulate(product["FTLM"], stop_time=20.0, step_size=2e-3, progress=False, coupling="jacobi",
-                      signals=LAW_F1)
+                      parameter_set="robust-simulation", signals=LAW_F1)
     assert result.rows == 10001
     assert np.abs(result.data[:, 1]).max() < ROBUST["controller.k_b_1"]
     assert np.abs(result.data[:, 2]).max() < ROBUST["controller.k_b_2"]
