@@ -41,6 +41,15 @@ Issue 15 (docs/reproduction.md):
   paper's simulated numbers imply); ``paper-decoupled-shaped``: the same with its own matched
   shaper.
 
+Issue 14 (docs/ssp.md, "Which set FTLM.ssp binds"):
+
+* ``robust-simulation``: variant 1 tuned (on other references, ftlm/robust_tuning.py) to
+  survive the one-step delay of Jacobi coupling at 1 and 2 ms;
+* ``robust-shaped``: the same law retuned on other, input-shaped references (the shaper of
+  ``shaped``) to survive it AND meet ftlm compare's paper-simulation targets; FTLM.ssp's
+  default. Every set names the reference's shaper parameters (``_UNSHAPED``: no shaper), so
+  selecting an unshaped set on FTLM.ssp switches the default's shaper off.
+
 The tuned sets' ``variant``, ``beta_i`` and ``gamma_i`` are also PSFController parameters: on
 ``FTLM_PSF.ssp`` a tuned set gives PSF (the paper's gains) with the same deflection feedback.
 """

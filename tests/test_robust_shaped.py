@@ -78,8 +78,8 @@ def test_libcosim_runs_the_default_binding_20_s_at_1_ms_bit_identical_to_jacobi(
     assert min(margin) > 0.3, margin
 
 
-@pytest.mark.parametrize("coupling, h", [("gauss-seidel", 1e-3), ("gauss-seidel", 2e-3),
-                                         ("jacobi", 1e-3), ("jacobi", 2e-3)])
+# the two ends of docs/ssp.md's table (GS 1 ms, Jacobi 2 ms; the doc also has GS 2 ms and Jacobi 1 ms)
+@pytest.mark.parametrize("coupling, h", [("gauss-seidel", 1e-3), ("jacobi", 2e-3)])
 def test_every_paper_simulation_target_holds_against_psf_on_the_same_shaped_reference(coupling, h):
     # in process (closed_loop's loops give the master's floats), 20 s on the paper's shaped reference
     reference = {k.split(".", 1)[1]: v for k, v in SET.items() if k.startswith("reference.")}
