@@ -108,3 +108,31 @@ def test_the_compare_scenario_pits_robust_shaped_against_psf_on_the_same_shaped_
         assert all(0.5 < d < 1.5 for d in document["controllers"][name]["shaper_delay_s"])   # shaped
     assert document["controllers"]["fixed_time"]["parameter_set"] == "robust-shaped"
     assert min(document["controllers"]["fixed_time"]["barrier_margin_law_min_rad"]) > 0
+
+
+def test_the_search_cost_of_a_target_is_at_most_1_exactly_where_compare_says_it_holds():
+    from ftlm.compare import TARGETS
+    from ftlm.robust_tuning import target_cost
+    from ftlm_analysis.metrics import STEADY_STATE_BASES, WINDOWS_S, window_key
+
+    keys = []
+    for _, key, kind, _ in TARGETS["paper-simulation"]:
+        if kind != "margin>0":
+            keys += [window_key(key, w) for w in WINDOWS_S] if key in STEADY_STATE_BASES else [key]
+    rng = np.random.default_rng(3)
+    floors = resolution_floors(step_size=2e-3)
+    checked = {True: 0, False: 0}
+    for _ in range(300):
+        psf = {k: list(rng.uniform(0.001, 2.0, 2)) for k in keys}
+        # around the bounds and within the floors of PSF's values, where the rules bite
+        scale = rng.choice([0.4, 1.0, 1.25, 0.0])
+        ft = {k: [max(0.0, v * (scale or 1.0) + rng.normal(0.0, 0.003)) for v in vs] for k, vs in psf.items()}
+        for name in ("barrier_margin_law_min_rad", "barrier_margin_min_rad"):
+            ft[name] = [0.1, 0.1]
+        for entry in evaluate_targets("paper-simulation", {"fixed_time": ft, "psf": psf}, floors=floors):
+            if entry["kind"] == "margin>0":
+                continue
+            for j in range(2):
+                assert (target_cost(entry, j) <= 1.0) == entry["holds"][j], (entry, j)
+                checked[entry["holds"][j]] += 1
+    assert min(checked.values()) > 100   # both sides of every rule were exercised
