@@ -108,7 +108,8 @@ _isfinite = math.isfinite
 
 # doStep's currentCommunicationPoint must equal the end of the previous step (or the start
 # time) up to this relative tolerance (floor 1 s): hosts compute t_k = t0 + k h, which differs
-# from t_(k-1) + h by a few ulps; FTLMPlantNative uses the same rule (fmi2_slave.h)
+# from t_(k-1) + h by a few ulps; every native FMU uses the same rule
+# (ftlm_native/common/slave_common.h)
 COMMUNICATION_POINT_TOLERANCE = 1e-12
 
 # Objects pythonfmu releases once too often when an exception leaves an FMI call (see

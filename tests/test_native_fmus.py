@@ -62,6 +62,7 @@ def test_fmpy_validate_finds_no_problems(product, model):
         names = zf.namelist()
     # a complete source FMU: any host can rebuild the binary
     assert f"sources/{model}.c" in names and "sources/fmi2Functions.h" in names and "sources/fmi2_slave.h" in names
+    assert "sources/slave_common.h" in names   # the part of the slave layer both FMI versions share
 
 
 def _run(path, torques, start_values=None, outputs=OUTPUTS, h=1e-3):
