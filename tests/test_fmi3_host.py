@@ -11,84 +11,33 @@ FMI 3.0 twin of its C host (tests/c_host/fmi3_host.c):
 """
 from __future__ import annotations
 
-import shutil
-import subprocess
 import sys
-import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from test_host_env import LINUX_CC, STUB_GUARD, _run_host, _valgrind, needs_valgrind
+from c_host_tools import (C_HOST_DIR, Unpacked, compile_host, controller_inputs, host_rows, needs_linux_cc,
+                          needs_valgrind, run_host, unpack, valgrind_command)
 
-ROOT = Path(__file__).resolve().parent.parent
-HOST3_SOURCE = ROOT / "tests" / "c_host" / "fmi3_host.c"
+HOST3_SOURCE = C_HOST_DIR / "fmi3_host.c"
 MODELS = ("FTLMPlant", "FixedTimeController", "PSFController", "Reference")
-needs_linux_cc = pytest.mark.skipif(not LINUX_CC, reason="the C host needs Linux and cc")
-
-
-@dataclass
-class Unpacked3:
-    model: str
-    directory: Path
-    token: str
-    library: Path
-    variables: dict  # name -> fmpy ModelVariable
-
-    def vr(self, name):
-        return self.variables[name].valueReference
-
-    def float_outputs(self):
-        return [n for n, v in self.variables.items()
-                if v.causality == "output" and v.type == "Float64" and not v.dimensions]
-
-
-def _unpack(fmu: Path, directory: Path, guard=True) -> Unpacked3:
-    import fmpy
-    from fmpy import read_model_description
-
-    shutil.rmtree(directory, ignore_errors=True)
-    with zipfile.ZipFile(fmu) as zf:
-        zf.extractall(directory)
-    if not guard:
-        (directory / "resources" / "pythonfmu_exit_guard.py").write_text(STUB_GUARD)
-    md = read_model_description(str(fmu))
-    identifier = md.coSimulation.modelIdentifier
-    return Unpacked3(identifier, directory, md.guid,
-                     directory / "binaries" / fmpy.platform_tuple / f"{identifier}{fmpy.sharedLibraryExtension}",
-                     {v.name: v for v in md.modelVariables})
 
 
 @pytest.fixture(scope="module")
 def c_host3(tmp_path_factory):
-    if not LINUX_CC:
-        pytest.skip("the C host needs Linux and cc")
-    from ftlm import host_env
-    from ftlm_io.errors import FtlmError
-
-    try:
-        host_env.host_environment()
-    except FtlmError as error:  # e.g. a statically linked Python: no libpython to preload
-        pytest.skip(f"no non-Python host can load pythonfmu FMUs with this Python: {error}")
-    import fmpy
-
-    exe = tmp_path_factory.mktemp("c_host3") / "fmi3_host"
-    subprocess.run(["cc", "-std=c99", "-O1", "-ffp-contract=off", "-Wall", "-Werror", "-I",
-                    str(Path(fmpy.__file__).parent / "c-code"), str(HOST3_SOURCE), "-o", str(exe), "-ldl"],
-                   check=True, capture_output=True)
-    return exe
+    return compile_host(HOST3_SOURCE, tmp_path_factory.mktemp("c_host3") / "fmi3_host")
 
 
 @pytest.fixture(scope="module")
 def unpacked3(built_products, tmp_path_factory):
     root = tmp_path_factory.mktemp("unpacked3")
-    return {m: _unpack(built_products[f"fmi3:{m}"], root / m) for m in MODELS}
+    return {m: unpack(built_products[f"fmi3:{m}"], root / m) for m in MODELS}
 
 
 @dataclass
 class Scenario3:
-    component: Unpacked3
+    component: Unpacked
     parameters: list  # (name, value)
     inputs: list  # (name, base, slope): input = base + slope * t
     outputs: list  # names
@@ -97,8 +46,7 @@ class Scenario3:
 
     def argv(self, extra=()):
         u = self.component
-        argv = [str(self.steps), repr(self.h), "-c", u.model, str(u.library), u.token,
-                str(u.directory / "resources") + "/"]
+        argv = [str(self.steps), repr(self.h), "-c", u.model, str(u.library), u.guid, u.resources]
         for name, value in self.parameters:
             argv += ["-p", "0", str(u.vr(name)), repr(value)]
         for name, base, slope in self.inputs:
@@ -112,7 +60,7 @@ class Scenario3:
         from fmpy.fmi3 import FMU3Slave
 
         u = self.component
-        s = FMU3Slave(guid=u.token, unzipDirectory=str(u.directory), modelIdentifier=u.model, instanceName=u.model)
+        s = FMU3Slave(guid=u.guid, unzipDirectory=str(u.directory), modelIdentifier=u.model, instanceName=u.model)
         s.instantiate(loggingOn=True)
         try:
             s.enterInitializationMode(startTime=0.0)
@@ -133,33 +81,21 @@ class Scenario3:
             s.freeInstance()
 
 
-MEASURED = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2")
-REFERENCES = ("theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref")
-
-
-def _single(u: Unpacked3) -> Scenario3:
+def _single(u: Unpacked) -> Scenario3:
     if u.model == "FTLMPlant":
-        return Scenario3(u, [("m_payload", 0.1)], [("tau1", 3.0, -2.0), ("tau2", 2.0, 1.5)], u.float_outputs())
+        return Scenario3(u, [("m_payload", 0.1)], [("tau1", 3.0, -2.0), ("tau2", 2.0, 1.5)], u.real_outputs())
     if u.model == "Reference":
-        return Scenario3(u, [], [], u.float_outputs(), steps=300)
-    # a slow ramp away from a moving target: well inside the barrier (k_b = 0.6 rad)
-    inputs = [(name, 0.01 * (j + 1), 0.05 * (-1) ** j) for j, name in enumerate(MEASURED)]
-    inputs += [(name, 0.2 / (j + 1), 0.1) for j, name in enumerate(REFERENCES)]
+        return Scenario3(u, [], [], u.real_outputs(), steps=300)
     gain = [("K11_1", 12.5)] if u.model == "FixedTimeController" else [("K1_1", 30.0)]
-    return Scenario3(u, gain, inputs, u.float_outputs())
-
-
-def _host_rows(completed):
-    assert completed.returncode == 0, f"exit {completed.returncode}\n{completed.stderr[-3000:]}"
-    return [[float.fromhex(x) for x in line.split()] for line in completed.stdout.splitlines()]
+    return Scenario3(u, gain, controller_inputs(), u.real_outputs())
 
 
 @needs_linux_cc
 @pytest.mark.parametrize("model", MODELS)
 def test_c_host_steps_each_pythonfmu3_fmu_bit_for_bit_like_fmpy(c_host3, unpacked3, model):
     scenario = _single(unpacked3[model])
-    completed = _run_host(c_host3, scenario.argv())
-    host = _host_rows(completed)
+    completed = run_host(c_host3, scenario.argv())
+    host = host_rows(completed)
     assert len(host) == scenario.steps + 1 and len(host[0]) == len(scenario.outputs) + 1
     assert host == scenario.replay_with_fmpy()
     assert any(a != b for a, b in zip(host[1][1:], host[-1][1:]))   # it computed something
@@ -170,7 +106,7 @@ def test_c_host_steps_each_pythonfmu3_fmu_bit_for_bit_like_fmpy(c_host3, unpacke
 def test_c_host_sees_the_pythonfmu3_fmus_error_status_and_log_line(c_host3, unpacked3):
     """A non-finite input: fmi3Error from fmi3DoStep, the FMU's reason through the log callback."""
     u = unpacked3["FTLMPlant"]
-    completed = _run_host(c_host3, Scenario3(u, [], [("tau2", float("nan"), 0.0)], ["theta1"], steps=3).argv())
+    completed = run_host(c_host3, Scenario3(u, [], [("tau2", float("nan"), 0.0)], ["theta1"], steps=3).argv())
     assert completed.returncode == 6, completed.stderr
     assert "[FTLMPlant] Error logStatusError: non-finite input tau2 = nan" in completed.stderr
     assert "fmi3DoStep at t = 0 returned Error" in completed.stderr
@@ -180,9 +116,9 @@ def test_c_host_sees_the_pythonfmu3_fmus_error_status_and_log_line(c_host3, unpa
 @pytest.mark.parametrize("model", MODELS)
 def test_c_host_exits_cleanly_after_loading_each_pythonfmu3_fmu(c_host3, unpacked3, model):
     u = unpacked3[model]
-    base = Scenario3(u, [], [], [u.float_outputs()[0]], steps=10)
+    base = Scenario3(u, [], [], [u.real_outputs()[0]], steps=10)
     for extra in [(), (), ("--dlclose",), ("--no-free",)]:
-        completed = _run_host(c_host3, base.argv(extra))
+        completed = run_host(c_host3, base.argv(extra))
         assert completed.returncode == 0, f"{extra}: exit {completed.returncode}\n{completed.stderr[-2000:]}"
 
 
@@ -191,12 +127,12 @@ def test_c_host_exits_cleanly_after_loading_each_pythonfmu3_fmu(c_host3, unpacke
 def test_valgrind_pythonfmu3_has_pythonfmus_exit_defect_and_the_guard_fixes_it(c_host3, built_products, tmp_path):
     fmu = built_products["fmi3:FTLMPlant"]
     scenario = [("tau1", 1.0, 0.0)], ["theta1"]
-    guarded = _run_host(c_host3, Scenario3(_unpack(fmu, tmp_path / "guarded"), [], *scenario, steps=2).argv(),
-                        valgrind=_valgrind())
+    guarded = run_host(c_host3, Scenario3(unpack(fmu, tmp_path / "guarded"), [], *scenario, steps=2).argv(),
+                        valgrind=valgrind_command())
     assert guarded.returncode == 0, guarded.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in guarded.stderr
-    unguarded = _run_host(c_host3, Scenario3(_unpack(fmu, tmp_path / "unguarded", guard=False), [], *scenario,
-                                             steps=2).argv(), valgrind=_valgrind())
+    unguarded = run_host(c_host3, Scenario3(unpack(fmu, tmp_path / "unguarded", guard=False), [], *scenario,
+                                             steps=2).argv(), valgrind=valgrind_command())
     assert unguarded.returncode != 0
     assert "Invalid read" in unguarded.stderr
     assert "finalizePythonInterpreter" in unguarded.stderr and "free'd" in unguarded.stderr

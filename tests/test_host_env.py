@@ -13,7 +13,6 @@
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 import zipfile
@@ -22,19 +21,14 @@ from pathlib import Path
 
 import pytest
 
+from c_host_tools import (BARE_ENV, C_HOST_DIR, REFERENCES, STUB_GUARD, Unpacked, compile_host, controller_inputs,
+                          host_rows, needs_linux_cc, needs_valgrind, run_host, unpack, valgrind_command)
 from ftlm import host_env
 from ftlm.cli import main
 from ftlm_io.errors import FtlmError
 
-ROOT = Path(__file__).resolve().parent.parent
-HOST_SOURCE = ROOT / "tests" / "c_host" / "fmi_host.c"
-SUPPRESSIONS = ROOT / "tests" / "c_host" / "valgrind.supp"
+HOST_SOURCE = C_HOST_DIR / "fmi_host.c"
 PYTHONFMU_MODELS = ("FTLMPlant", "FixedTimeController", "PSFController", "Reference")
-LINUX_CC = sys.platform.startswith("linux") and shutil.which("cc") is not None
-needs_linux_cc = pytest.mark.skipif(not LINUX_CC, reason="the C host needs Linux and cc")
-# The host's environment before `eval "$(ftlm host-env)"`: nothing of this Python.
-BARE_ENV = {"PATH": "/usr/bin:/bin", "LC_ALL": "C"}
-STUB_GUARD = "def guard_pythonfmu_exit():\n    return []  # test: pythonfmu's exit order left as it is\n"
 
 
 # ------------------------------------------------------------------ host-env itself
@@ -95,73 +89,22 @@ def test_static_interpreter_without_libpython_is_one_clear_error(tmp_path):
 
 
 # ------------------------------------------------------------------ the C host
-@dataclass
-class Unpacked:
-    model: str
-    directory: Path
-    guid: str
-    library: Path
-    resources_uri: str
-    variables: dict  # name -> fmpy ScalarVariable
-
-    def vr(self, name):
-        return self.variables[name].valueReference
-
-    def real_outputs(self):
-        return [n for n, v in self.variables.items() if v.causality == "output" and v.type == "Real"]
-
-
-def _unpack(fmu: Path, directory: Path, guard=True) -> Unpacked:
-    import fmpy
-    from fmpy import read_model_description
-
-    shutil.rmtree(directory, ignore_errors=True)
-    with zipfile.ZipFile(fmu) as zf:
-        zf.extractall(directory)
-    if not guard:
-        (directory / "resources" / "pythonfmu_exit_guard.py").write_text(STUB_GUARD)
-    md = read_model_description(str(fmu))
-    identifier = md.coSimulation.modelIdentifier
-    return Unpacked(identifier, directory, md.guid,
-                    directory / "binaries" / fmpy.platform / f"{identifier}{fmpy.sharedLibraryExtension}",
-                    (directory / "resources").as_uri(), {v.name: v for v in md.modelVariables})
-
-
 @pytest.fixture(scope="module")
 def c_host(tmp_path_factory):
-    if not LINUX_CC:
-        pytest.skip("the C host needs Linux and cc")
-    try:
-        host_env.host_environment()
-    except FtlmError as error:  # e.g. a statically linked Python: no libpython to preload
-        pytest.skip(f"no non-Python host can load pythonfmu FMUs with this Python: {error}")
-    import fmpy
-
-    exe = tmp_path_factory.mktemp("c_host") / "fmi_host"
-    subprocess.run(["cc", "-std=c99", "-O1", "-ffp-contract=off", "-Wall", "-Werror", "-I",
-                    str(Path(fmpy.__file__).parent / "c-code"), str(HOST_SOURCE), "-o", str(exe), "-ldl"],
-                   check=True, capture_output=True)
-    return exe
+    return compile_host(HOST_SOURCE, tmp_path_factory.mktemp("c_host") / "fmi_host")
 
 
 @pytest.fixture(scope="module")
 def unpacked(built_fmu, tmp_path_factory):
     root = tmp_path_factory.mktemp("unpacked")
-    return {model: _unpack(built_fmu(model), root / model) for model in PYTHONFMU_MODELS}
-
-
-def _run_host(c_host, argv, valgrind=(), timeout=300):
-    """Run the C host in BARE_ENV after `eval "$(ftlm host-env)"`, as a user of another tool would."""
-    script = 'lines="$("$0" -m ftlm.cli host-env)" || exit 97; eval "$lines" && exec "$@"'
-    return subprocess.run(["sh", "-c", script, sys.executable, *valgrind, str(c_host), *argv], env=BARE_ENV,
-                          capture_output=True, text=True, timeout=timeout)
+    return {model: unpack(built_fmu(model), root / model) for model in PYTHONFMU_MODELS}
 
 
 @dataclass
 class Scenario:
     """What the C host does (and the fmpy replay repeats): components, inputs, links, recorded outputs."""
 
-    components: list  # Unpacked
+    components: list  # c_host_tools.Unpacked
     parameters: list  # (comp, name, value)
     inputs: list  # (comp, name, base, slope): input = base + slope * t
     links: list  # (src comp, output, dst comp, input)
@@ -173,7 +116,7 @@ class Scenario:
         c = self.components
         argv = [str(self.steps), repr(self.h)]
         for u in c:
-            argv += ["-c", u.model, str(u.library), u.guid, u.resources_uri]
+            argv += ["-c", u.model, str(u.library), u.guid, u.resources]
         for i, name, value in self.parameters:
             argv += ["-p", str(i), str(c[i].vr(name)), repr(value)]
         for i, name, base, slope in self.inputs:
@@ -220,21 +163,8 @@ class Scenario:
                 s.freeInstance()
 
 
-def _host_rows(completed):
-    assert completed.returncode == 0, f"exit {completed.returncode}\n{completed.stderr[-3000:]}"
-    return [[float.fromhex(x) for x in line.split()] for line in completed.stdout.splitlines()]
-
-
-MEASURED = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2")
-REFERENCES = ("theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref")
-
-
 def _controller_inputs(comp, with_references=True):
-    # a slow ramp away from a moving target: well inside the barrier (k_b = 0.6 rad)
-    rows = [(comp, name, 0.01 * (j + 1), 0.05 * (-1) ** j) for j, name in enumerate(MEASURED)]
-    if with_references:
-        rows += [(comp, name, 0.2 / (j + 1), 0.1) for j, name in enumerate(REFERENCES)]
-    return rows
+    return [(comp, *row) for row in controller_inputs(with_references)]
 
 
 def _single(u: Unpacked) -> Scenario:
@@ -251,8 +181,8 @@ def _single(u: Unpacked) -> Scenario:
 @pytest.mark.parametrize("model", PYTHONFMU_MODELS)
 def test_c_host_steps_each_pythonfmu_fmu_bit_for_bit_like_fmpy(c_host, unpacked, model):
     scenario = _single(unpacked[model])
-    completed = _run_host(c_host, scenario.argv())
-    host = _host_rows(completed)
+    completed = run_host(c_host, scenario.argv())
+    host = host_rows(completed)
     assert len(host) == scenario.steps + 1 and len(host[0]) == len(scenario.outputs) + 1
     assert host == scenario.replay_with_fmpy()
     # it really computed something: the outputs move
@@ -266,7 +196,7 @@ def test_c_host_runs_the_reference_to_fixed_time_controller_chain_like_fmpy(c_ho
     scenario = Scenario([ref, ctrl], [], _controller_inputs(1, with_references=False),
                         [(0, name, 1, name) for name in REFERENCES],
                         [(0, "theta1_ref"), (0, "dtheta2_ref")] + [(1, n) for n in ctrl.real_outputs()], steps=500)
-    host = _host_rows(_run_host(c_host, scenario.argv()))
+    host = host_rows(run_host(c_host, scenario.argv()))
     assert host == scenario.replay_with_fmpy()
     tau1 = [row[3] for row in host]
     assert max(tau1) != min(tau1)
@@ -277,10 +207,10 @@ def test_failed_instantiation_reaches_the_hosts_logger_and_the_host_exits_with_i
         c_host, built_fmu, tmp_path):
     # A slave module whose import fails, as when the FMU's Python has no numpy: pythonfmu reports
     # it only through the logger (the host passes loggingOn = fmi2True), then returns NULL.
-    u = _unpack(built_fmu("Reference"), tmp_path / "Reference")
+    u = unpack(built_fmu("Reference"), tmp_path / "Reference")
     slave = u.directory / "resources" / "reference_slave.py"
     slave.write_text(slave.read_text() + "\nimport module_missing_for_this_test\n")
-    completed = _run_host(c_host, Scenario([u], [], [], [], [(0, "theta1_ref")], steps=1).argv())
+    completed = run_host(c_host, Scenario([u], [], [], [], [(0, "theta1_ref")], steps=1).argv())
     assert completed.returncode == 4, completed.stderr
     assert "[Reference] Fatal" in completed.stderr
     assert "No module named 'module_missing_for_this_test'" in completed.stderr
@@ -297,10 +227,10 @@ def test_c_host_exits_cleanly_after_loading_each_pythonfmu_fmu(c_host, unpacked,
     if model == "FTLMPlant":  # the one that aborted in every run before the guard
         variants += [(), ()]
     for extra in variants:
-        completed = _run_host(c_host, base.argv(extra))
+        completed = run_host(c_host, base.argv(extra))
         assert completed.returncode == 0, f"{extra}: exit {completed.returncode}\n{completed.stderr[-2000:]}"
     zero = Scenario([u], [], [], [], [], steps=0)
-    assert _run_host(c_host, zero.argv()).returncode == 0
+    assert run_host(c_host, zero.argv()).returncode == 0
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the guard is Linux-only")
@@ -324,16 +254,6 @@ def test_guard_registers_one_exit_handler_per_loaded_fmu_library(built_fmu, tmp_
             o.close()
 
 
-def _valgrind():
-    # Invalid reads, writes and frees only: undefined-value tracking would double the time, and
-    # CPython itself trips it (int.from_bytes of os.urandom data).
-    return ["valgrind", "--error-exitcode=99", "--undef-value-errors=no", f"--suppressions={SUPPRESSIONS}"]
-
-
-needs_valgrind = pytest.mark.skipif(shutil.which("valgrind") is None,
-                                    reason="valgrind is not installed: the exit tests above still ran")
-
-
 @needs_linux_cc
 @needs_valgrind
 def test_valgrind_c_host_with_all_four_fmus_has_no_invalid_access(c_host, unpacked):
@@ -343,7 +263,7 @@ def test_valgrind_c_host_with_all_four_fmus_has_no_invalid_access(c_host, unpack
                         _controller_inputs(1, False) + _controller_inputs(2) + [(3, "tau1", 1.0, 0.0)],
                         [(0, name, 1, name) for name in REFERENCES], [(1, "tau1"), (2, "tau1"), (3, "theta1")],
                         steps=5)
-    completed = _run_host(c_host, scenario.argv(), valgrind=_valgrind())
+    completed = run_host(c_host, scenario.argv(), valgrind=valgrind_command())
     assert completed.returncode == 0, completed.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in completed.stderr
 
@@ -352,8 +272,9 @@ def test_valgrind_c_host_with_all_four_fmus_has_no_invalid_access(c_host, unpack
 @needs_valgrind
 def test_valgrind_shows_pythonfmus_exit_defect_without_the_guard(c_host, built_fmu, tmp_path):
     # The control: the same FMU with the guard stubbed out reads freed memory at exit.
-    u = _unpack(built_fmu("FTLMPlant"), tmp_path / "unguarded", guard=False)
-    completed = _run_host(c_host, Scenario([u], [], [], [], [(0, "theta1")], steps=1).argv(), valgrind=_valgrind())
+    u = unpack(built_fmu("FTLMPlant"), tmp_path / "unguarded", guard=False)
+    completed = run_host(c_host, Scenario([u], [], [], [], [(0, "theta1")], steps=1).argv(),
+                         valgrind=valgrind_command())
     assert completed.returncode != 0
     assert "Invalid read" in completed.stderr
     assert "finalizePythonInterpreter" in completed.stderr and "free'd" in completed.stderr
@@ -395,7 +316,7 @@ def _without_guard(fmu: Path, out: Path) -> Path:
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="the guard and the defect are Linux-only")
 def test_valgrind_python_host_invalid_read_at_exit_only_without_the_guard(built_fmu, tmp_path):
     # FTLMPlant, the FMU that made the C host abort (several FMUs in one process: the C host test)
-    valgrind = _valgrind()
+    valgrind = valgrind_command()
     guarded = _python_host([built_fmu("FTLMPlant")], valgrind)
     assert guarded.returncode == 0 and "simulated 1" in guarded.stdout, guarded.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in guarded.stderr
