@@ -1,4 +1,6 @@
-"""Shared fixtures: our FMUs, built once per test session."""
+"""Shared fixtures: our FMUs, built once per test session; a sandbox for temporary folders."""
+import tempfile
+
 import pytest
 
 from fmu_src.build import build_fmu
@@ -24,3 +26,14 @@ def built_products(tmp_path_factory):
     from ftlm.build import build_all
 
     return build_all(tmp_path_factory.mktemp("build"))
+
+
+@pytest.fixture()
+def sandbox(tmp_path, monkeypatch):
+    """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
+    tmp = tmp_path / "tmp"
+    tmp.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
+    yield tmp
+    leftovers = list(tmp.iterdir())
+    assert leftovers == [], f"left behind: {leftovers}"

@@ -1,5 +1,7 @@
 """Open an FMU through fmpy with its log messages captured (test helper)."""
+import pytest
 from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave
 
 from ftlm_cosim import fmu_log
@@ -58,6 +60,26 @@ class OpenedFMU:
         self.slave.freeInstance()
         fmu_log.release(self._log_key)
 
+
+
+def assert_parameter_refused(path, name, value, message, step_size=None):
+    """An FMI 2.0 FMU given parameter ``name`` = ``value`` in initialization mode refuses it:
+    fmi2ExitInitializationMode returns fmi2Error and the log has ``message``; with ``step_size``
+    the instance then also refuses to step."""
+    fmu = OpenedFMU(str(path))
+    try:
+        fmu.slave.setupExperiment(startTime=0.0)
+        fmu.slave.enterInitializationMode()
+        fmu.set(name, value)
+        with pytest.raises(FMICallException) as raised:
+            fmu.slave.exitInitializationMode()
+        assert raised.value.status == 3   # fmi2Error
+        assert message in fmu.log_text()
+        if step_size is not None:
+            with pytest.raises(FMICallException):
+                fmu.slave.doStep(0.0, step_size)      # the instance refuses to step
+    finally:
+        fmu.close()
 
 class OpenedFMU3:
     """An instantiated FMU3Slave with the interface of OpenedFMU (set, get, initialize, log)."""

@@ -12,7 +12,7 @@ from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.util import read_csv
 
-from fmu_tools import OpenedFMU
+from fmu_tools import OpenedFMU, assert_parameter_refused
 from ftlm_controller import PSFController, PSFGains
 from ftlm_controller.gains import FixedTimeGains
 from ftlm_controller.variants import make_fixed_time
@@ -299,17 +299,7 @@ def test_non_finite_input_is_an_fmi2error_naming_it(product, model):
     ("PSFControllerNative", "gamma_2", math.nan, "gamma_2 = nan: must be finite"),
 ])
 def test_invalid_parameter_is_an_fmi2error_naming_it(product, model, name, value, expected):
-    fmu = OpenedFMU(str(product[model]))
-    try:
-        fmu.slave.setupExperiment(startTime=0.0)
-        fmu.slave.enterInitializationMode()
-        fmu.set(name, value)
-        with pytest.raises(FMICallException) as e:
-            fmu.slave.exitInitializationMode()
-        assert e.value.status == 3
-        assert f"invalid parameter: {expected}" in fmu.log_text()
-    finally:
-        fmu.close()
+    assert_parameter_refused(product[model], name, value, f"invalid parameter: {expected}")
 
 
 # ------------------------------------------------------------------ a host without Python

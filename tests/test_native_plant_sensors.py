@@ -9,10 +9,9 @@ import math
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
 from fmpy.util import read_csv
 
-from fmu_tools import OpenedFMU
+from fmu_tools import OpenedFMU, assert_parameter_refused
 from ftlm.parameter_sets import PARAMETER_SETS
 from ftlm_plant import PlantParameters
 from test_interop_support import product  # noqa: F401
@@ -220,19 +219,8 @@ def test_fmu_state_round_trip_with_the_rig_sensors(product):
     ("gear_ratio2", math.nan, "gear_ratio2 = nan is not finite"),
 ])
 def test_bad_sensor_parameters_give_fmi2error_with_a_log_line(product, name, value, rule):
-    fmu = OpenedFMU(str(product["FTLMPlantNative"]))
-    try:
-        fmu.slave.setupExperiment(startTime=0.0)
-        fmu.slave.enterInitializationMode()
-        fmu.set(name, value)
-        with pytest.raises(FMICallException) as raised:
-            fmu.slave.exitInitializationMode()
-        assert raised.value.status == 3   # fmi2Error
-        assert f"fmi2ExitInitializationMode: invalid parameter: {rule}" in fmu.log_text()
-        with pytest.raises(FMICallException):
-            fmu.slave.doStep(0.0, DT)      # the instance refuses to step
-    finally:
-        fmu.close()
+    assert_parameter_refused(product["FTLMPlantNative"], name, value,
+                             f"fmi2ExitInitializationMode: invalid parameter: {rule}", step_size=DT)
     # the Python plant refuses the same value with the same rule (it prints the value as repr)
     python = OpenedFMU(str(product["FTLMPlant"]))
     try:

@@ -9,9 +9,8 @@ import zipfile
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from fmpy.fmi1 import FMICallException
 
-from fmu_tools import OpenedFMU
+from fmu_tools import OpenedFMU, assert_parameter_refused
 from ftlm_controller.reference import DEFAULT_PLANT_MODES, EI, ZV, ZVD, ReferenceParams, shaper_parameters
 from test_interop_support import product  # noqa: F401
 
@@ -154,16 +153,5 @@ def test_fmu_state_round_trip(product):
     ("period_1", 0.5, "period_1 = 0.5: a square wave needs period/2 >= transition time"),
 ])
 def test_bad_parameter_is_fmi2_error_with_a_log_line_naming_it(product, name, value, message):
-    fmu = OpenedFMU(str(product["ReferenceNative"]))
-    try:
-        fmu.slave.setupExperiment(startTime=0.0)
-        fmu.slave.enterInitializationMode()
-        fmu.set(name, value)
-        with pytest.raises(FMICallException) as raised:
-            fmu.slave.exitInitializationMode()
-        assert raised.value.status == 3   # fmi2Error
-        assert f"invalid parameter: {message}" in fmu.log_text()
-        with pytest.raises(FMICallException):
-            fmu.slave.doStep(0.0, 1e-3)
-    finally:
-        fmu.close()
+    assert_parameter_refused(product["ReferenceNative"], name, value, f"invalid parameter: {message}",
+                             step_size=1e-3)

@@ -11,7 +11,6 @@ import re
 import shutil
 import subprocess
 import sys
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -21,16 +20,6 @@ from ftlm.cli import main
 from ftlm_io.errors import FtlmError
 from ssp.package import MAX_EXTRACTED_BYTES, SSPPackage
 from ssp_fixtures import NSDECL, chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
-
-
-@pytest.fixture()
-def sandbox(tmp_path, monkeypatch):
-    """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
-    tmp = tmp_path / "tmp"
-    tmp.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
-    yield tmp
-    assert list(tmp.iterdir()) == [], "left behind"
 
 
 def rewrite_fmu(src: Path, dst: Path, edit) -> Path:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import re
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -23,16 +22,6 @@ from ssp.package import SSPPackage
 from ssp_fixtures import NSDECL, chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
 
 DEG = 0.017453292519943295   # rad per degree: the SI factor of the unit deg
-
-
-@pytest.fixture()
-def sandbox(tmp_path, monkeypatch):
-    """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
-    tmp = tmp_path / "tmp"
-    tmp.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
-    yield tmp
-    assert list(tmp.iterdir()) == [], "left behind"
 
 
 def one_error_line(capsys, code) -> str:

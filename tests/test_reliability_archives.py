@@ -9,7 +9,6 @@ empty afterwards, and the test's folder holds only what the test wrote).
 """
 from __future__ import annotations
 
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -25,17 +24,6 @@ LAUGHS = (b'<?xml version="1.0"?><!DOCTYPE lolz [<!ENTITY lol "lol">'
           + b"".join(b'<!ENTITY lol%d "%s">' % (i, (b"&lol%d;" % (i - 1) if i > 1 else b"&lol;") * 10)
                      for i in range(1, 10))
           + b"]><lolz>&lol9;</lolz>")
-
-
-@pytest.fixture()
-def sandbox(tmp_path, monkeypatch):
-    """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
-    tmp = tmp_path / "tmp"
-    tmp.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
-    yield tmp
-    leftovers = list(tmp.iterdir())
-    assert leftovers == [], f"left behind: {leftovers}"
 
 
 def _zip(path: Path, entries, compression=zipfile.ZIP_STORED) -> Path:
