@@ -54,7 +54,8 @@ def _source_files() -> list[str]:
 
 @pytest.fixture(scope="module")
 def dist(tmp_path_factory):
-    """(sdist, wheel) built by ``python -m build`` from a copy of the working tree."""
+    """(sdist, wheel) built by ``python -m build`` from a copy of the working tree; the
+    build's output is kept beside them as build.log."""
     import importlib.util
 
     if importlib.util.find_spec("build") is None:
@@ -69,6 +70,7 @@ def dist(tmp_path_factory):
                           capture_output=True, text=True, timeout=TIMEOUT)
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     (sdist,), (wheel,) = sorted(out.glob("*.tar.gz")), sorted(out.glob("*.whl"))
+    (out / "build.log").write_text(proc.stdout + proc.stderr)
     return sdist, wheel
 
 
@@ -133,7 +135,7 @@ def test_wheel_holds_our_packages_with_their_data_and_no_tests(dist):
     for model in NATIVE_MODELS:
         for part in ("modelDescription.xml", f"sources/{model}.c", "sources/variables.h"):
             assert f"ftlm_native/{model}/{part}" in names
-    assert "ftlm_native/common/fmi2_slave.h" in names and "ftlm_native/common/fmi3_slave.h" in names
+    assert {f"ftlm_native/common/{h}" for h in ("fmi2_slave.h", "fmi3_slave.h", "slave_common.h")} <= set(names)
     assert "ftlm/examples/sweep_robustness.toml" in names
 
 
@@ -146,6 +148,25 @@ def test_sdist_holds_the_same_sources_and_no_tests(dist):
     assert {n for n in names if n.split("/")[0] in PACKAGES} == {n for n in _members(wheel)
                                                                   if n.split("/")[0] in PACKAGES}
 
+
+
+def test_wheel_and_sdist_carry_the_mit_license_as_spdx_metadata(dist):
+    """PEP 639: License-Expression and the LICENSE file, and no deprecation warning about the
+    license from setuptools (a ``license = {text = ...}`` table gives one)."""
+    sdist, wheel = dist
+    log = (sdist.parent / "build.log").read_text()
+    warned = [line for line in log.splitlines() if "deprecat" in line.lower() and "licen" in line.lower()]
+    assert warned == [], warned
+    dist_info = f"ftlm-{_project_version()}.dist-info"
+    with zipfile.ZipFile(wheel) as zf:
+        headers = zf.read(f"{dist_info}/METADATA").decode().split("\n\n", 1)[0].splitlines()
+        shipped_license = zf.read(f"{dist_info}/licenses/LICENSE").decode()
+    assert "License-Expression: MIT" in headers and "License-File: LICENSE" in headers, headers
+    assert not [h for h in headers if h.startswith("License:")], headers   # the deprecated free-text field
+    assert shipped_license == (ROOT / "LICENSE").read_text()
+    assert shipped_license.startswith("MIT License\n") and "Copyright (c) 2026 the ftlm authors" in shipped_license
+    with tarfile.open(sdist) as tf:
+        assert "LICENSE" in {m.name.split("/", 1)[1] for m in tf.getmembers() if m.isfile()}
 
 def test_installed_packages_come_from_the_wheel_not_the_checkout(venv):
     code = ("import importlib, json; print(json.dumps({p: importlib.import_module(p).__file__ for p in "
