@@ -36,6 +36,10 @@ in file-system order, so two builds of the same sources differ;
   (``CppfmuInstantiateSlave`` ignores the argument), and our slaves do not read it;
 * ``generationTool``: ``ftlm <release> (pythonfmu <version>)`` or ``(pythonfmu3 <version>)``;
 * ``generationDateAndTime``: removed, or ``SOURCE_DATE_EPOCH`` when it is set;
+* FMI 2.0: every Real ``start``, which pythonfmu 0.7.0 writes with ``%.16g`` (one digit
+  short of a round trip: ``Reference.amplitude_2`` came out 1 ulp off), is rewritten to
+  ``repr`` of the value a fresh instance of the slave holds (:func:`slave_real_defaults`),
+  the shortest text that parses back to exactly the FMU's own default;
 * the zip: sorted members, one fixed timestamp, fixed modes
   (:func:`ftlm_io.archive.write_zip`, the writer of every FMU and SSP we build).
 """
@@ -45,6 +49,7 @@ import contextlib
 import hashlib
 import importlib.util
 import io
+import math
 import re
 import shutil
 import sys
@@ -160,7 +165,21 @@ def build_fmu(model: str, out_dir: Path, fmi_version: int = 2) -> Path:
                 from pythonfmu3.builder import FmuBuilder as Fmu3Builder
 
                 raw = Fmu3Builder.build_FMU(entry, dest=Path(tmp) / "fmi3", project_files=project_files)
-        return make_reproducible(Path(raw), out_dir / f"{model}.fmu", fmi_version)
+        real_starts = slave_real_defaults(entry, model) if fmi_version == 2 else None
+        return make_reproducible(Path(raw), out_dir / f"{model}.fmu", fmi_version, real_starts=real_starts)
+
+
+def slave_real_defaults(entry: Path, model: str) -> dict[str, float]:
+    """The Real variables of a fresh instance of the class the FMU exports (from its entry
+    script ``entry``, imported the way pythonfmu's builder does): name -> the value
+    fmi2GetReal returns before anything is set."""
+    with contextlib.redirect_stdout(io.StringIO()), _restored_sys_path():
+        sys.path.insert(0, str(entry.parent))
+        spec = importlib.util.spec_from_file_location(entry.stem, entry)
+        module = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(module)
+        instance = getattr(module, model)(instance_name="defaults", resources=str(entry.parent))
+    return {row.name: instance.values[instance.index[row.name]] for row in instance.interface if row.type == "Real"}
 
 
 def build_fmus(out_dir: Path, fmi_version: int = 2) -> dict[str, Path]:
@@ -207,9 +226,30 @@ def content_guid(members: dict[str, bytes], model_description: str) -> str:
     return "{" + str(uuid.uuid5(GUID_NAMESPACE, digest.hexdigest())) + "}"
 
 
-def make_reproducible(fmu: Path, out_path: Path, fmi_version: int = 2) -> Path:
+_REAL_VARIABLE = re.compile(r'(<ScalarVariable\s[^>]*?\bname="([^"]*)"[^>]*>\s*<Real\b[^>]*?\sstart=")([^"]*)(")')
+
+
+def exact_real_starts(text: str, defaults: dict[str, float], fmu) -> str:
+    """FMI 2.0 modelDescription ``text`` with each Real's start value written as ``repr`` of
+    its default in ``defaults`` (name -> float): the shortest text that parses back to it."""
+    def exact(match: re.Match) -> str:
+        name = match.group(2)
+        if name not in defaults:
+            raise ValueError(f"{fmu}: Real {name} has a start value but the slave has no Real of that name")
+        value = float(defaults[name])
+        if not math.isfinite(value):
+            raise ValueError(f"{fmu}: Real {name} has the default {value!r}: not a start value")
+        if abs(float(match.group(3)) - value) > 1e-15 * max(1.0, abs(value)):
+            raise ValueError(f"{fmu}: Real {name}: start {match.group(3)} is not the slave's default {value!r}")
+        return match.group(1) + repr(value) + match.group(4)
+
+    return _REAL_VARIABLE.sub(exact, text)
+
+
+def make_reproducible(fmu: Path, out_path: Path, fmi_version: int = 2, real_starts=None) -> Path:
     """Rewrite the pythonfmu (FMI 2.0) or pythonfmu3 (FMI 3.0) FMU ``fmu`` to ``out_path``
-    (see the module docstring)."""
+    (see the module docstring); ``real_starts`` (FMI 2.0, name -> float): the Real start
+    values to write exactly (:func:`exact_real_starts`)."""
     if fmi_version == 2:
         import pythonfmu as library
     else:
@@ -221,6 +261,8 @@ def make_reproducible(fmu: Path, out_path: Path, fmi_version: int = 2) -> Path:
         members = {info.filename: zf.read(info) for info in zf.infolist()
                    if not info.is_dir() and "__pycache__" not in info.filename.split("/")}
     text = members.pop("modelDescription.xml").decode("utf-8")
+    if real_starts is not None:
+        text = exact_real_starts(text, real_starts, fmu)
     match = _ROOT_TAG.search(text)
     if match is None:
         raise ValueError(f"{fmu}: modelDescription.xml has no fmiModelDescription element")

@@ -61,13 +61,9 @@ def test_same_variables_units_defaults_and_dependencies_as_fmi2(fmus, model):
             assert v3.unit == v2.unit and v3.displayUnit == DISPLAY.get(v2.unit), v2.name
         if v2.start is not None:
             convert = {"Real": float, "Integer": int, "Boolean": lambda s: s in (True, "true", "1")}[v2.type]
-            start3 = convert(v3.start)
-            if v2.type == "Real" and model in PYTHON_MODELS:
-                # pythonfmu writes Real start values with 16 significant digits (10 deg: 0.1745329251994329
-                # for 0.17453292519943295); the FMI 3.0 writer writes the default itself
-                assert float(f"{start3:.16g}") == convert(v2.start), v2.name
-            else:
-                assert start3 == convert(v2.start), v2.name
+            # exact for the pythonfmu FMUs too: fmu_src/build.py rewrites pythonfmu's %.16g Real start
+            # values (10 deg: 0.1745329251994329 for 0.17453292519943295) to the defaults' repr
+            assert convert(v3.start) == convert(v2.start), v2.name
     # beside the FMI 2.0 variables: the independent time and the array outputs
     time = [v for v in by_vr3.values() if v.causality == "independent"]
     assert [v.name for v in time] == ["time"]

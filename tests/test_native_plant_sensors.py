@@ -67,8 +67,7 @@ def test_same_interface_as_the_python_plant(product):
         if p.causality == "parameter":
             default = defaults[p.name]
             if p.type == "Real":
-                assert float(n.start) == default, p.name   # exact (pythonfmu states 16 digits)
-                assert float(n.start) == pytest.approx(float(p.start), rel=1e-15), p.name
+                assert float(n.start) == float(p.start) == default, p.name   # exact in both
             elif p.type == "Integer":
                 assert int(n.start) == int(p.start) == default, p.name
             else:

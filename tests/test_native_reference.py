@@ -71,8 +71,7 @@ def test_same_interface_as_the_python_reference(product):
         same = ("name", "valueReference", "causality", "variability", "type", "unit", "description")
         assert [getattr(n, a) for a in same] == [getattr(p, a) for a in same], p.name
         if p.causality == "parameter":
-            assert float(n.start) == defaults[p.name], p.name   # exact (pythonfmu states 16 digits)
-            assert float(n.start) == pytest.approx(float(p.start), rel=1e-15), p.name
+            assert float(n.start) == float(p.start) == defaults[p.name], p.name   # exact in both
 
     def dependencies(unknowns):
         return [(u.variable.name, sorted(v.name for v in (u.dependencies or []))) for u in unknowns]

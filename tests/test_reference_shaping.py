@@ -321,12 +321,14 @@ def test_fmu_defaults_are_the_packages(built_fmu):
 
     md = read_model_description(built_fmu("Reference"))
     starts = {v.name: v.start for v in md.modelVariables if v.causality == "parameter"}
+    types = {v.name: v.type for v in md.modelVariables}
     for name, value in ReferenceParams().as_dict().items():
-        # pythonfmu writes start values with 16 significant digits ("%.16g"): amplitude_2 =
-        # radians(10) needs 17 and is stated one ulp off; the shaper defaults need at most 16
-        assert starts[name] == f"{value:.16g}", name
-        if "mode" in name or "ei_" in name:
-            assert float(starts[name]) == value, name
+        # Real start values are the defaults' repr (fmu_src/build.py): pythonfmu's "%.16g" stated
+        # amplitude_2 = radians(10), which needs 17 digits, one ulp off
+        if types[name] == "Real":
+            assert starts[name] == repr(float(value)) and float(starts[name]) == value, name
+        else:
+            assert int(starts[name]) == value, name
     assert int(starts["mode1_shaper_1"]) == NO_SHAPER and float(starts["mode2_omega_2"]) == DEFAULT_PLANT_MODES[1][0]
 
 
