@@ -2,8 +2,9 @@
 
 What tests/test_host_env.py (FMI 2.0) and tests/test_fmi3_host.py (FMI 3.0) share:
 compiling a host, unpacking an FMU (optionally with its exit guard stubbed out),
-running a host after ``eval "$(ftlm host-env)"`` in an environment with nothing of
-this Python, reading its hex-float rows, the controllers' test inputs and valgrind's
+a scenario (what a host is told to do, and the same calls through fmpy), running a
+host after ``eval "$(ftlm host-env)"`` in an environment with nothing of this
+Python, reading its hex-float rows, the controllers' test inputs and valgrind's
 command line.
 """
 from __future__ import annotations
@@ -62,6 +63,7 @@ class Unpacked:
     library: Path
     resources: str   # the resource location: a file URI (FMI 2.0), a path ending in "/" (FMI 3.0)
     variables: dict  # name -> fmpy ModelVariable
+    fmi_version: int
 
     def vr(self, name):
         return self.variables[name].valueReference
@@ -91,7 +93,113 @@ def unpack(fmu: Path, directory: Path, guard=True) -> Unpacked:
         platform, resources = fmpy.platform, (directory / "resources").as_uri()
     return Unpacked(identifier, directory, md.guid,
                     directory / "binaries" / platform / f"{identifier}{fmpy.sharedLibraryExtension}",
-                    resources, {v.name: v for v in md.modelVariables})
+                    resources, {v.name: v for v in md.modelVariables}, int(md.fmiVersion[0]))
+
+
+@dataclass
+class Scenario:
+    """What a C host does (and the fmpy replay repeats): components, inputs, links, recorded outputs."""
+
+    components: list  # Unpacked, all of one FMI version (the host's)
+    parameters: list  # (comp, name, value)
+    inputs: list  # (comp, name, base, slope): input = base + slope * t
+    links: list  # (src comp, output, dst comp, input)
+    outputs: list  # (comp, name)
+    steps: int = 200
+    h: float = 1e-3
+
+    def argv(self, extra=()):
+        c = self.components
+        argv = [str(self.steps), repr(self.h)]
+        for u in c:
+            argv += ["-c", u.model, str(u.library), u.guid, u.resources]
+        for i, name, value in self.parameters:
+            argv += ["-p", str(i), str(c[i].vr(name)), repr(value)]
+        for i, name, base, slope in self.inputs:
+            argv += ["-i", str(i), str(c[i].vr(name)), repr(base), repr(slope)]
+        for s, out, d, inp in self.links:
+            argv += ["-l", str(s), str(c[s].vr(out)), str(d), str(c[d].vr(inp))]
+        for i, name in self.outputs:
+            argv += ["-o", str(i), str(c[i].vr(name))]
+        return argv + list(extra)
+
+    def replay_with_fmpy(self):
+        """The same calls in the same order through fmpy, in this (Python) process."""
+        slaves = []
+        try:
+            for u in self.components:
+                s = _FmpyComponent(u)
+                slaves.append(s)
+                s.enter_initialization()
+            for i, name, value in self.parameters:
+                slaves[i].set(name, value)
+            for s in slaves:
+                s.slave.exitInitializationMode()
+            rows = []
+            for k in range(self.steps + 1):
+                t = k * self.h
+                for src, out, dst, inp in self.links:
+                    slaves[dst].set(inp, slaves[src].get(out))
+                for i, name, base, slope in self.inputs:
+                    slaves[i].set(name, base + slope * t)
+                rows.append([t] + [slaves[i].get(name) for i, name in self.outputs])
+                if k < self.steps:
+                    for s in slaves:
+                        s.slave.doStep(t, self.h)  # raises unless OK
+            return rows
+        finally:
+            for s in slaves:
+                s.slave.terminate()
+                s.slave.freeInstance()
+
+
+def single(u: Unpacked, parameters, inputs, outputs, steps=200) -> Scenario:
+    """The scenario of the one FMU ``u``: parameters (name, value), inputs (name, base, slope),
+    recorded outputs (names)."""
+    return Scenario([u], [(0, *p) for p in parameters], [(0, *i) for i in inputs], [],
+                    [(0, name) for name in outputs], steps=steps)
+
+
+
+def model_scenario(u: Unpacked) -> Scenario:
+    """One of our pythonfmu FMUs stepped alone, with every scalar real output recorded: the plant
+    under ramped torques, the reference for 300 steps, a controller with one gain changed on the
+    controller inputs above."""
+    if u.model == "FTLMPlant":
+        return single(u, [("m_payload", 0.1)], [("tau1", 3.0, -2.0), ("tau2", 2.0, 1.5)], u.real_outputs())
+    if u.model == "Reference":
+        return single(u, [], [], u.real_outputs(), steps=300)
+    gain = [("K11_1", 12.5)] if u.model == "FixedTimeController" else [("K1_1", 30.0)]
+    return single(u, gain, controller_inputs(), u.real_outputs())
+
+class _FmpyComponent:
+    """An FMU through fmpy with the calls the C hosts make: instantiated with logging on,
+    a real variable set and got one at a time."""
+
+    def __init__(self, u: Unpacked):
+        if u.fmi_version == 3:
+            from fmpy.fmi3 import FMU3Slave as Slave
+        else:
+            from fmpy.fmi2 import FMU2Slave as Slave
+        self.u = u
+        self.slave = Slave(guid=u.guid, unzipDirectory=str(u.directory), modelIdentifier=u.model,
+                           instanceName=u.model)
+        self.slave.instantiate(loggingOn=True)
+
+    def enter_initialization(self):
+        if self.u.fmi_version == 3:
+            self.slave.enterInitializationMode(startTime=0.0)
+        else:
+            self.slave.setupExperiment(startTime=0.0)
+            self.slave.enterInitializationMode()
+
+    def set(self, name, value):
+        setter = self.slave.setFloat64 if self.u.fmi_version == 3 else self.slave.setReal
+        setter([self.u.vr(name)], [value])
+
+    def get(self, name):
+        getter = self.slave.getFloat64 if self.u.fmi_version == 3 else self.slave.getReal
+        return getter([self.u.vr(name)])[0]
 
 
 def controller_inputs(with_references=True):

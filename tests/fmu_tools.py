@@ -7,47 +7,44 @@ from fmpy.fmi2 import FMU2Slave
 from ftlm_cosim import fmu_log
 
 
-class OpenedFMU:
-    """An instantiated FMU2Slave, its value references by name and its log."""
+class _Opened:
+    """What OpenedFMU and OpenedFMU3 share: the description, the variables and value
+    references by name, the captured log, initialize/set/get by name and close."""
 
-    def __init__(self, path, instance_name="instance", unzip_dir=None):
+    # per FMI version: variable type -> (the slave's setter's name, conversion); the real getter's name
+    SETTERS: dict = {}
+    REAL_GETTER = ""
+
+    def __init__(self, path, unzip_dir=None):
         self.description = read_model_description(path)
         self.unzip_dir = unzip_dir or extract(path)
+        self.variables = {v.name: v for v in self.description.modelVariables}
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
         self.messages = []
-        self._callbacks, self._log_key = fmu_log.callbacks(self._log)
-        self.slave = FMU2Slave(
-            guid=self.description.guid,
-            unzipDirectory=self.unzip_dir,
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=instance_name,
-        )
-        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
 
-    def _log(self, status, message):
-        self.messages.append((status, message))
+    def _slave(self, slave_class, instance_name):
+        return slave_class(guid=self.description.guid, unzipDirectory=self.unzip_dir,
+                           modelIdentifier=self.description.coSimulation.modelIdentifier,
+                           instanceName=instance_name)
+
+    def enter_initialization(self, start_time=0.0):
+        raise NotImplementedError
 
     def initialize(self, start_values=None, start_time=0.0):
-        self.slave.setupExperiment(startTime=start_time)
-        self.slave.enterInitializationMode()
+        self.enter_initialization(start_time)
         for name, value in (start_values or {}).items():
             self.set(name, value)
         self.slave.exitInitializationMode()
 
-    def set(self, name, value):
-        kind = self.kind(name)
-        if kind == "Real":
-            self.slave.setReal([self.vr[name]], [value])
-        elif kind == "Integer":
-            self.slave.setInteger([self.vr[name]], [int(value)])
-        else:
-            self.slave.setBoolean([self.vr[name]], [bool(value)])
-
     def kind(self, name):
-        return next(v.type for v in self.description.modelVariables if v.name == name)
+        return self.variables[name].type
+
+    def set(self, name, value):
+        setter, convert = self.SETTERS.get(self.kind(name), ("setBoolean", bool))
+        getattr(self.slave, setter)([self.vr[name]], [convert(value)])
 
     def get(self, *names):
-        return self.slave.getReal([self.vr[n] for n in names])
+        return getattr(self.slave, self.REAL_GETTER)([self.vr[n] for n in names])
 
     def log_text(self):
         return "\n".join(message for _, message in self.messages)
@@ -58,8 +55,34 @@ class OpenedFMU:
         except Exception:
             pass
         self.slave.freeInstance()
-        fmu_log.release(self._log_key)
 
+
+def _same(value):
+    return value
+
+
+class OpenedFMU(_Opened):
+    """An instantiated FMU2Slave, its value references by name and its log."""
+
+    SETTERS = {"Real": ("setReal", _same), "Integer": ("setInteger", int)}
+    REAL_GETTER = "getReal"
+
+    def __init__(self, path, instance_name="instance", unzip_dir=None):
+        super().__init__(path, unzip_dir)
+        self._callbacks, self._log_key = fmu_log.callbacks(self._log)
+        self.slave = self._slave(FMU2Slave, instance_name)
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+
+    def _log(self, status, message):
+        self.messages.append((status, message))
+
+    def enter_initialization(self, start_time=0.0):
+        self.slave.setupExperiment(startTime=start_time)
+        self.slave.enterInitializationMode()
+
+    def close(self):
+        super().close()
+        fmu_log.release(self._log_key)
 
 
 def assert_parameter_refused(path, name, value, message, step_size=None):
@@ -68,8 +91,7 @@ def assert_parameter_refused(path, name, value, message, step_size=None):
     the instance then also refuses to step."""
     fmu = OpenedFMU(str(path))
     try:
-        fmu.slave.setupExperiment(startTime=0.0)
-        fmu.slave.enterInitializationMode()
+        fmu.enter_initialization()
         fmu.set(name, value)
         with pytest.raises(FMICallException) as raised:
             fmu.slave.exitInitializationMode()
@@ -81,55 +103,22 @@ def assert_parameter_refused(path, name, value, message, step_size=None):
     finally:
         fmu.close()
 
-class OpenedFMU3:
+
+class OpenedFMU3(_Opened):
     """An instantiated FMU3Slave with the interface of OpenedFMU (set, get, initialize, log)."""
+
+    SETTERS = {"Float64": ("setFloat64", _same), "Int32": ("setInt32", int)}
+    REAL_GETTER = "getFloat64"
 
     def __init__(self, path, instance_name="instance", unzip_dir=None):
         from fmpy.fmi3 import FMU3Slave
 
-        self.description = read_model_description(path)
-        self.unzip_dir = unzip_dir or extract(path)
-        self.variables = {v.name: v for v in self.description.modelVariables}
-        self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
-        self.messages = []
-        self.slave = FMU3Slave(
-            guid=self.description.guid,
-            unzipDirectory=self.unzip_dir,
-            modelIdentifier=self.description.coSimulation.modelIdentifier,
-            instanceName=instance_name,
-        )
+        super().__init__(path, unzip_dir)
+        self.slave = self._slave(FMU3Slave, instance_name)
         self.slave.instantiate(loggingOn=True, logMessage=self._log)
 
     def _log(self, environment, status, category, message):
         self.messages.append((status, message.decode("utf-8", "replace")))
 
-    def initialize(self, start_values=None, start_time=0.0):
+    def enter_initialization(self, start_time=0.0):
         self.slave.enterInitializationMode(startTime=start_time)
-        for name, value in (start_values or {}).items():
-            self.set(name, value)
-        self.slave.exitInitializationMode()
-
-    def kind(self, name):
-        return self.variables[name].type
-
-    def set(self, name, value):
-        kind = self.kind(name)
-        if kind == "Float64":
-            self.slave.setFloat64([self.vr[name]], [value])
-        elif kind == "Int32":
-            self.slave.setInt32([self.vr[name]], [int(value)])
-        else:
-            self.slave.setBoolean([self.vr[name]], [bool(value)])
-
-    def get(self, *names):
-        return self.slave.getFloat64([self.vr[n] for n in names])
-
-    def log_text(self):
-        return "\n".join(message for _, message in self.messages)
-
-    def close(self):
-        try:
-            self.slave.terminate()
-        except Exception:
-            pass
-        self.slave.freeInstance()

@@ -12,13 +12,12 @@ FMI 3.0 twin of its C host (tests/c_host/fmi3_host.c):
 from __future__ import annotations
 
 import sys
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from c_host_tools import (C_HOST_DIR, Unpacked, compile_host, controller_inputs, host_rows, needs_linux_cc,
-                          needs_valgrind, run_host, unpack, valgrind_command)
+from c_host_tools import (C_HOST_DIR, compile_host, host_rows, model_scenario, needs_linux_cc, needs_valgrind,
+                          run_host, single, unpack, valgrind_command)
 
 HOST3_SOURCE = C_HOST_DIR / "fmi3_host.c"
 MODELS = ("FTLMPlant", "FixedTimeController", "PSFController", "Reference")
@@ -35,65 +34,10 @@ def unpacked3(built_products, tmp_path_factory):
     return {m: unpack(built_products[f"fmi3:{m}"], root / m) for m in MODELS}
 
 
-@dataclass
-class Scenario3:
-    component: Unpacked
-    parameters: list  # (name, value)
-    inputs: list  # (name, base, slope): input = base + slope * t
-    outputs: list  # names
-    steps: int = 200
-    h: float = 1e-3
-
-    def argv(self, extra=()):
-        u = self.component
-        argv = [str(self.steps), repr(self.h), "-c", u.model, str(u.library), u.guid, u.resources]
-        for name, value in self.parameters:
-            argv += ["-p", "0", str(u.vr(name)), repr(value)]
-        for name, base, slope in self.inputs:
-            argv += ["-i", "0", str(u.vr(name)), repr(base), repr(slope)]
-        for name in self.outputs:
-            argv += ["-o", "0", str(u.vr(name))]
-        return argv + list(extra)
-
-    def replay_with_fmpy(self):
-        """The same calls in the same order through fmpy's FMU3Slave, in this (Python) process."""
-        from fmpy.fmi3 import FMU3Slave
-
-        u = self.component
-        s = FMU3Slave(guid=u.guid, unzipDirectory=str(u.directory), modelIdentifier=u.model, instanceName=u.model)
-        s.instantiate(loggingOn=True)
-        try:
-            s.enterInitializationMode(startTime=0.0)
-            for name, value in self.parameters:
-                s.setFloat64([u.vr(name)], [value])
-            s.exitInitializationMode()
-            rows = []
-            for k in range(self.steps + 1):
-                t = k * self.h
-                for name, base, slope in self.inputs:
-                    s.setFloat64([u.vr(name)], [base + slope * t])
-                rows.append([t] + [s.getFloat64([u.vr(name)])[0] for name in self.outputs])
-                if k < self.steps:
-                    s.doStep(t, self.h)  # raises unless OK
-            return rows
-        finally:
-            s.terminate()
-            s.freeInstance()
-
-
-def _single(u: Unpacked) -> Scenario3:
-    if u.model == "FTLMPlant":
-        return Scenario3(u, [("m_payload", 0.1)], [("tau1", 3.0, -2.0), ("tau2", 2.0, 1.5)], u.real_outputs())
-    if u.model == "Reference":
-        return Scenario3(u, [], [], u.real_outputs(), steps=300)
-    gain = [("K11_1", 12.5)] if u.model == "FixedTimeController" else [("K1_1", 30.0)]
-    return Scenario3(u, gain, controller_inputs(), u.real_outputs())
-
-
 @needs_linux_cc
 @pytest.mark.parametrize("model", MODELS)
 def test_c_host_steps_each_pythonfmu3_fmu_bit_for_bit_like_fmpy(c_host3, unpacked3, model):
-    scenario = _single(unpacked3[model])
+    scenario = model_scenario(unpacked3[model])
     completed = run_host(c_host3, scenario.argv())
     host = host_rows(completed)
     assert len(host) == scenario.steps + 1 and len(host[0]) == len(scenario.outputs) + 1
@@ -106,7 +50,7 @@ def test_c_host_steps_each_pythonfmu3_fmu_bit_for_bit_like_fmpy(c_host3, unpacke
 def test_c_host_sees_the_pythonfmu3_fmus_error_status_and_log_line(c_host3, unpacked3):
     """A non-finite input: fmi3Error from fmi3DoStep, the FMU's reason through the log callback."""
     u = unpacked3["FTLMPlant"]
-    completed = run_host(c_host3, Scenario3(u, [], [("tau2", float("nan"), 0.0)], ["theta1"], steps=3).argv())
+    completed = run_host(c_host3, single(u, [], [("tau2", float("nan"), 0.0)], ["theta1"], steps=3).argv())
     assert completed.returncode == 6, completed.stderr
     assert "[FTLMPlant] Error logStatusError: non-finite input tau2 = nan" in completed.stderr
     assert "fmi3DoStep at t = 0 returned Error" in completed.stderr
@@ -116,7 +60,7 @@ def test_c_host_sees_the_pythonfmu3_fmus_error_status_and_log_line(c_host3, unpa
 @pytest.mark.parametrize("model", MODELS)
 def test_c_host_exits_cleanly_after_loading_each_pythonfmu3_fmu(c_host3, unpacked3, model):
     u = unpacked3[model]
-    base = Scenario3(u, [], [], [u.real_outputs()[0]], steps=10)
+    base = single(u, [], [], [u.real_outputs()[0]], steps=10)
     for extra in [(), (), ("--dlclose",), ("--no-free",)]:
         completed = run_host(c_host3, base.argv(extra))
         assert completed.returncode == 0, f"{extra}: exit {completed.returncode}\n{completed.stderr[-2000:]}"
@@ -127,11 +71,11 @@ def test_c_host_exits_cleanly_after_loading_each_pythonfmu3_fmu(c_host3, unpacke
 def test_valgrind_pythonfmu3_has_pythonfmus_exit_defect_and_the_guard_fixes_it(c_host3, built_products, tmp_path):
     fmu = built_products["fmi3:FTLMPlant"]
     scenario = [("tau1", 1.0, 0.0)], ["theta1"]
-    guarded = run_host(c_host3, Scenario3(unpack(fmu, tmp_path / "guarded"), [], *scenario, steps=2).argv(),
+    guarded = run_host(c_host3, single(unpack(fmu, tmp_path / "guarded"), [], *scenario, steps=2).argv(),
                         valgrind=valgrind_command())
     assert guarded.returncode == 0, guarded.stderr[-4000:]
     assert "ERROR SUMMARY: 0 errors" in guarded.stderr
-    unguarded = run_host(c_host3, Scenario3(unpack(fmu, tmp_path / "unguarded", guard=False), [], *scenario,
+    unguarded = run_host(c_host3, single(unpack(fmu, tmp_path / "unguarded", guard=False), [], *scenario,
                                              steps=2).argv(), valgrind=valgrind_command())
     assert unguarded.returncode != 0
     assert "Invalid read" in unguarded.stderr

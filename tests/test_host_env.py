@@ -16,13 +16,13 @@ import os
 import subprocess
 import sys
 import zipfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
 
-from c_host_tools import (BARE_ENV, C_HOST_DIR, REFERENCES, STUB_GUARD, Unpacked, compile_host, controller_inputs,
-                          host_rows, needs_linux_cc, needs_valgrind, run_host, unpack, valgrind_command)
+from c_host_tools import (BARE_ENV, C_HOST_DIR, REFERENCES, STUB_GUARD, Scenario, compile_host, controller_inputs,
+                          host_rows, model_scenario, needs_linux_cc, needs_valgrind, run_host, unpack,
+                          valgrind_command)
 from ftlm import host_env
 from ftlm.cli import main
 from ftlm_io.errors import FtlmError
@@ -100,87 +100,14 @@ def unpacked(built_fmu, tmp_path_factory):
     return {model: unpack(built_fmu(model), root / model) for model in PYTHONFMU_MODELS}
 
 
-@dataclass
-class Scenario:
-    """What the C host does (and the fmpy replay repeats): components, inputs, links, recorded outputs."""
-
-    components: list  # c_host_tools.Unpacked
-    parameters: list  # (comp, name, value)
-    inputs: list  # (comp, name, base, slope): input = base + slope * t
-    links: list  # (src comp, output, dst comp, input)
-    outputs: list  # (comp, name)
-    steps: int = 200
-    h: float = 1e-3
-
-    def argv(self, extra=()):
-        c = self.components
-        argv = [str(self.steps), repr(self.h)]
-        for u in c:
-            argv += ["-c", u.model, str(u.library), u.guid, u.resources]
-        for i, name, value in self.parameters:
-            argv += ["-p", str(i), str(c[i].vr(name)), repr(value)]
-        for i, name, base, slope in self.inputs:
-            argv += ["-i", str(i), str(c[i].vr(name)), repr(base), repr(slope)]
-        for s, out, d, inp in self.links:
-            argv += ["-l", str(s), str(c[s].vr(out)), str(d), str(c[d].vr(inp))]
-        for i, name in self.outputs:
-            argv += ["-o", str(i), str(c[i].vr(name))]
-        return argv + list(extra)
-
-    def replay_with_fmpy(self):
-        """The same calls in the same order through fmpy, in this (Python) process."""
-        from fmpy.fmi2 import FMU2Slave
-
-        slaves = []
-        try:
-            for u in self.components:
-                s = FMU2Slave(guid=u.guid, unzipDirectory=str(u.directory), modelIdentifier=u.model,
-                              instanceName=u.model)
-                s.instantiate(loggingOn=True)
-                slaves.append(s)
-                s.setupExperiment(startTime=0.0)
-                s.enterInitializationMode()
-            c = self.components
-            for i, name, value in self.parameters:
-                slaves[i].setReal([c[i].vr(name)], [value])
-            for s in slaves:
-                s.exitInitializationMode()
-            rows = []
-            for k in range(self.steps + 1):
-                t = k * self.h
-                for src, out, dst, inp in self.links:
-                    slaves[dst].setReal([c[dst].vr(inp)], slaves[src].getReal([c[src].vr(out)]))
-                for i, name, base, slope in self.inputs:
-                    slaves[i].setReal([c[i].vr(name)], [base + slope * t])
-                rows.append([t] + [slaves[i].getReal([c[i].vr(name)])[0] for i, name in self.outputs])
-                if k < self.steps:
-                    for s in slaves:
-                        s.doStep(currentCommunicationPoint=t, communicationStepSize=self.h)  # raises unless OK
-            return rows
-        finally:
-            for s in slaves:
-                s.terminate()
-                s.freeInstance()
-
-
 def _controller_inputs(comp, with_references=True):
     return [(comp, *row) for row in controller_inputs(with_references)]
-
-
-def _single(u: Unpacked) -> Scenario:
-    if u.model == "FTLMPlant":
-        return Scenario([u], [(0, "m_payload", 0.1)], [(0, "tau1", 3.0, -2.0), (0, "tau2", 2.0, 1.5)], [],
-                        [(0, n) for n in u.real_outputs()])
-    if u.model == "Reference":
-        return Scenario([u], [], [], [], [(0, n) for n in u.real_outputs()], steps=300)
-    gain = [(0, "K11_1", 12.5)] if u.model == "FixedTimeController" else [(0, "K1_1", 30.0)]
-    return Scenario([u], gain, _controller_inputs(0), [], [(0, n) for n in u.real_outputs()])
 
 
 @needs_linux_cc
 @pytest.mark.parametrize("model", PYTHONFMU_MODELS)
 def test_c_host_steps_each_pythonfmu_fmu_bit_for_bit_like_fmpy(c_host, unpacked, model):
-    scenario = _single(unpacked[model])
+    scenario = model_scenario(unpacked[model])
     completed = run_host(c_host, scenario.argv())
     host = host_rows(completed)
     assert len(host) == scenario.steps + 1 and len(host[0]) == len(scenario.outputs) + 1

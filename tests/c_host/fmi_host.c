@@ -86,9 +86,4 @@ static int do_step(Component *c, double t, double h) {
     return 0;
 }
 
-static void terminate_and_free(Component *c) {
-    c->fn.terminate(c->instance);
-    c->fn.free_instance(c->instance);
-}
-
 int main(int argc, char **argv) { return host_main(argc, argv, "fmi_host"); }

@@ -32,7 +32,8 @@
  * destructors, library destructors) is what the exit tests look at.
  *
  * Before including this header a host defines
- *   HostFunctions   a struct of the FMI functions it calls (dlsym'd by load_functions)
+ *   HostFunctions   a struct of the FMI functions it calls (dlsym'd by load_functions), among
+ *                   them `terminate` and `free_instance` (fmi2/fmi3 Terminate and FreeInstance)
  *   HOST_FMI        "fmi2" or "fmi3": the prefix of the FMI function names in its messages
  * and after it the functions declared below.
  */
@@ -66,7 +67,11 @@ static int exit_initialization(Component *c);
 static int get_real(Component *c, unsigned int vr, double *value);
 static int set_real(Component *c, unsigned int vr, double value);
 static int do_step(Component *c, double t, double h);
-static void terminate_and_free(Component *c);
+
+static void terminate_and_free(Component *c) {
+    c->fn.terminate(c->instance);
+    c->fn.free_instance(c->instance);
+}
 
 static void print_outputs(Component *comps, const Output *outs, int n_outs, double t, int *ok) {
     printf("%a", t);
