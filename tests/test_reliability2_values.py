@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import math
 import re
-import tempfile
 import zipfile
 from pathlib import Path
 
@@ -23,16 +22,6 @@ from ssp.package import SSPPackage
 from ssp_fixtures import NSDECL, chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
 
 DEG = 0.017453292519943295   # rad per degree: the SI factor of the unit deg
-
-
-@pytest.fixture()
-def sandbox(tmp_path, monkeypatch):
-    """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
-    tmp = tmp_path / "tmp"
-    tmp.mkdir()
-    monkeypatch.setattr(tempfile, "tempdir", str(tmp))
-    yield tmp
-    assert list(tmp.iterdir()) == [], "left behind"
 
 
 def one_error_line(capsys, code) -> str:
@@ -274,7 +263,7 @@ def test_ssv_values_that_fit_are_converted_exactly(tmp_path, sandbox, built_prod
 
 
 def test_bound_ssv_value_that_does_not_fit_fails_opening_the_package(tmp_path, sandbox, built_products):
-    # the set the SSD binds (FTLM.ssp: robust-simulation)
+    # the set the SSD binds (FTLM.ssp: robust-shaped)
     with SSPPackage(built_products["FTLM"]) as pkg:
         bound = pkg.bound_sets[0]
     with zipfile.ZipFile(built_products["FTLM"]) as zf:
