@@ -155,7 +155,7 @@ def _case_ftlm(spec):
 # fmpy and libcosim couple the FMUs with a one-step delay (each FMU steps on the inputs of
 # the previous communication point), under which the paper's fixed-time law at 1 kHz diverges
 # (after 2-5 s under fmpy, 12-15 s under libcosim). The fixed-time SSPs as built bind the
-# robust-simulation set, which survives that coupling over the full 20 s: so fmpy and libcosim
+# robust set (robust-shaped), which survives that coupling over the full 20 s: so fmpy and libcosim
 # run the SSP as built (libcosim applies its parameter binding; fmpy ignores SSD bindings and
 # gets the bound values as its parameter set), over the full span, and are compared with
 # `ftlm run` of that same SSP over the same span (ftlm_run_as_foreign); the other routes time
@@ -873,7 +873,7 @@ def markdown(res) -> str:
         lines += ["", "ftlm run's wall beyond the stepping, opening (SSP read and checked, FMUs extracted and "
                   "instantiated) + closing (FMUs freed, the extraction folder removed): " + "; ".join(parts) + "."]
     lines += ["", "fmpy and libcosim couple the FMUs with a one-step delay, under which the paper's fixed-time "
-              "law diverges; on the fixed-time systems they run the SSP as built (it binds robust-simulation, "
+              "law diverges; on the fixed-time systems they run the SSP as built (it binds a robust set, robust-shaped, "
               "which survives that coupling; fmpy gets the bound values as its parameter set) over the full span, "
               "and are compared with ftlm run of that same SSP (the rows marked 'the SSP as built'); the other "
               "routes time the paper's law (paper-simulation).", ""]
