@@ -1,13 +1,16 @@
 """Throughput of ``ftlm sweep``: runs of 20 s per minute with 1 and with 2 local workers.
 
-    .venv/bin/python bench/bench_sweep.py [--runs 120] [--stop-time 20] [--wait-idle 300]
+    .venv/bin/python bench/bench_sweep.py [--runs 600] [--stop-time 20] [--wait-idle 300]
         [--ssp build/FTLM_native.ssp build/FTLM_PSF_native.ssp] [--workers 1 2] [--repeat 1]
 
 The same sweep (a grid of plant.Ks2 values on every SSP given, ``--runs`` runs in all,
 paper-simulation, 1 ms steps, ``--stop-time`` simulated each) runs once per worker count
 into a fresh temporary folder (no resume). Wall time covers everything ``run_sweep``
 does: worker start-up (spawn, import, FMU instantiation), the runs, the result files and
-the summary. Before and after each measurement the 1-minute load average and the busiest
+the summary. The default 600 runs: with the compiled stepping loop a native run takes ~0.05 s in
+the worker, so 120 runs (the earlier default) were ~6 s of runs beside ~2 s fixed per sweep
+(start-up, names check, runs.parquet, summary.md, the box plots), and their ratio measured that
+fixed part more than the throughput. Before and after each measurement the 1-minute load average and the busiest
 other processes are printed, so a loaded machine shows in the report; ``--wait-idle S``
 waits, before each measurement, up to S seconds for the CPUs to be less than 15 % busy (and
 says whether they were). With ``--repeat``, the worker counts are interleaved (1, 2, 1, 2).
@@ -59,7 +62,7 @@ def cpu_busy_fraction(seconds=1.0) -> float:
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--runs", type=int, default=120, help="runs in all (split over the SSPs)")
+    p.add_argument("--runs", type=int, default=600, help="runs in all (split over the SSPs)")
     p.add_argument("--stop-time", type=float, default=20.0)
     p.add_argument("--ssp", nargs="+", default=["build/FTLM_native.ssp", "build/FTLM_PSF_native.ssp"])
     p.add_argument("--workers", type=int, nargs="+", default=[1, 2])
