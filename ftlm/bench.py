@@ -576,7 +576,7 @@ def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size,
         first = {"record": str(record)} if tool == "ftlm_run_memory" else {}
         every = {"record": str(record), "steps": steps} if tool == "fmu_lockstep" else {}
         if every and not record.is_file():
-            sysres["tools"][tool] = {"stop_time": stop, "error": "no recorded run (ftlm run in memory failed)",
+            sysres["tools"][tool] = {"stop_time": stop_time, "error": "no recorded run (ftlm run in memory failed)",
                                      "wall_s": [], "median_wall_s": None, "load_1min": []}
             continue
         route_ssp = foreign_ssp if tool in FOREIGN_TOOLS else ssp

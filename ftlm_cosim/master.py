@@ -32,8 +32,6 @@ import collections
 import contextlib
 import ctypes
 import math
-import os
-import shutil
 import signal
 import sys
 import threading
@@ -44,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ftlm_io.errors import FtlmError
-from ssp.package import Parameter, SSPPackage
+from ssp.package import SSPPackage
 from .fmi_binding import raw_fmi_function
 
 __all__ = ["Simulation", "SimulationResult", "simulate", "parse_override", "experiment", "raw_fmi_function",

@@ -103,3 +103,22 @@ def test_bench_lockstep_from_c_and_the_foreign_tools_on_the_ssp_as_built(tmp_pat
     assert ratios["libcosim_over_ftlm_run"] == (nat["tools"]["libcosim"]["median_wall_s"]
                                                 / nat["ftlm_run_as_foreign"]["median_wall_s"])
     assert "the SSP as built" in (out / "bench.md").read_text()
+
+
+def test_a_failed_in_memory_run_leaves_the_lockstep_a_row_saying_why(tmp_path, monkeypatch):
+    """Without the recorded run (ftlm run in memory failed) the lockstep cannot replay its inputs:
+    its entry says so, with the span, instead of the benchmark stopping."""
+    measured = []
+
+    def failed_measure(tool, *args, **kwargs):   # writes no record, as a failed run does not
+        measured.append(tool)
+        return {"error": "exit code 1", "wall_s": [], "median_wall_s": None, "load_1min": []}
+
+    monkeypatch.setattr(bench, "_measure", failed_measure)
+    monkeypatch.setattr(bench, "_ratios", lambda sysres: None)
+    sysres = {"tools": {}}
+    bench._bench_system("fixed_time_native", tmp_path / "x.ssp", tmp_path / "x.ssp", sysres,
+                        ["fmu_lockstep"], 2.0, 1e-3, 1, tmp_path, 10, lambda *a: None)
+    assert measured == ["ftlm_run_memory"]
+    entry = sysres["tools"]["fmu_lockstep"]
+    assert entry["stop_time"] == 2.0 and "no recorded run" in entry["error"]
