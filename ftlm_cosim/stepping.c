@@ -80,6 +80,12 @@ static int get_outputs(ftlm_component *c, double *Y) {
     return ((fmi2_get_real_f)c->get_real)(c->instance, c->vr_out, c->ny, Y + c->y_off);
 }
 
+static int set_real(ftlm_component *c, const unsigned int *vr, size_t n, const double *u) {
+    if (c->fmi_version == 3)
+        return ((fmi3_set_float64_f)c->set_real)(c->instance, vr, n, u, n);
+    return ((fmi2_set_real_f)c->set_real)(c->instance, vr, n, u);
+}
+
 /* inputs first .. first + n - 1 of the component from Y, then one setReal of them */
 static int set_inputs(ftlm_component *c, const double *Y, double *U, size_t first, size_t n) {
     double *u = U + c->u_off + first;
@@ -94,9 +100,7 @@ static int set_inputs(ftlm_component *c, const double *Y, double *U, size_t firs
             u[i] = v + ofs[i];
         }
     }
-    if (c->fmi_version == 3)
-        return ((fmi3_set_float64_f)c->set_real)(c->instance, c->vr_in + first, n, u, n);
-    return ((fmi2_set_real_f)c->set_real)(c->instance, c->vr_in + first, n, u);
+    return set_real(c, c->vr_in + first, n, u);
 }
 
 static int do_step(ftlm_component *c, double t, double dt) {
@@ -148,6 +152,19 @@ static int step_all(ftlm_plan *p, int64_t rows) {
     return 0;
 }
 
+/* Jacobi: every component's outputs, at p->t; FAILED (with the failure recorded) or 0 */
+static int get_all_outputs(ftlm_plan *p, double *Y, int64_t rows) {
+    for (size_t i = 0; i < p->ncomp; i++) {
+        ftlm_component *c = &p->comps[i];
+        int s;
+        if (c->ny && (s = get_outputs(c, Y)) > 1) {
+            fail(p, i, CALL_GET_REAL, s, p->t, rows);
+            return FAILED;
+        }
+    }
+    return 0;
+}
+
 static void record(ftlm_plan *p, double *row) {
     p->X[0] = p->t;
     memcpy(row, p->X, p->nx * sizeof(double));
@@ -159,28 +176,17 @@ int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t st
     double *Y = p->X + 1, *U = p->X + 1 + p->ny;
     int64_t n = 0;
     *state = FAILED;
-    if (p->jacobi && !p->started) {
-        /* the outputs after initialization (libcosim: start_simulation) */
-        for (size_t i = 0; i < p->ncomp; i++) {
-            ftlm_component *c = &p->comps[i];
-            int s;
-            if (c->ny && (s = get_outputs(c, Y)) > 1)
-                return fail(p, i, CALL_GET_REAL, s, p->t, n);
-        }
-    }
+    /* Jacobi: the outputs after initialization (libcosim: start_simulation) */
+    if (p->jacobi && !p->started && get_all_outputs(p, Y, n) == FAILED)
+        return n;
     p->started = 1;
     while (n < max_rows) {
         if (p->step_pending) {
             if (step_all(p, n) == FAILED)
                 return n;
-            if (p->jacobi) {   /* every FMU stepped: read all outputs, at the new time */
-                for (size_t i = 0; i < p->ncomp; i++) {
-                    ftlm_component *c = &p->comps[i];
-                    int s;
-                    if (c->ny && (s = get_outputs(c, Y)) > 1)
-                        return fail(p, i, CALL_GET_REAL, s, p->t, n);
-                }
-            }
+            /* Jacobi: every FMU stepped, read all outputs at the new time */
+            if (p->jacobi && get_all_outputs(p, Y, n) == FAILED)
+                return n;
         }
         if (p->jacobi) {
             /* exchange: every input from the outputs read last */
@@ -234,12 +240,8 @@ int ftlm_replay(ftlm_component *comps, size_t ncomp, const double *const *inputs
         for (size_t i = 0; i < ncomp; i++) {
             ftlm_component *c = &comps[i];
             int s = 0;
-            if (c->n1) {
-                const double *u = inputs[i] + k * (int64_t)c->n1;
-                s = c->fmi_version == 3
-                    ? ((fmi3_set_float64_f)c->set_real)(c->instance, c->vr_in, c->n1, u, c->n1)
-                    : ((fmi2_set_real_f)c->set_real)(c->instance, c->vr_in, c->n1, u);
-            }
+            if (c->n1)
+                s = set_real(c, c->vr_in, c->n1, inputs[i] + k * (int64_t)c->n1);
             if (s <= 1 && c->ny)
                 s = get_outputs(c, Y);
             if (s <= 1)
