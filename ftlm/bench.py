@@ -307,13 +307,13 @@ class _DrivenFMU:
         connected inputs, fmi2GetReal of the outputs (into Y[y_off ...]) and fmi2DoStep, by address."""
         import ctypes
 
+        from ftlm_cosim.fmi_binding import raw_calls
         from ftlm_cosim.stepping import Component, address
 
-        _set_real, _get_real, _do_step, c, vr_in, _n_in, vr_out = self.args[:7]
-        dll = self.fmu.dll
-        return Component(fmi_version=2, instance=ctypes.c_void_p(self.fmu.component).value,
-                         get_real=address(dll["fmi2GetReal"]), set_real=address(dll["fmi2SetReal"]),
-                         do_step=address(dll["fmi2DoStep"]), ny=self.nout, vr_out=ctypes.addressof(vr_out),
+        vr_in, vr_out = self.args[4], self.args[6]
+        get_real, set_real, do_step = (address(f) for f in raw_calls(self.fmu, 2))   # what the master's loop calls
+        return Component(fmi_version=2, instance=ctypes.c_void_p(self.fmu.component).value, get_real=get_real, set_real=set_real,
+                         do_step=do_step, ny=self.nout, vr_out=ctypes.addressof(vr_out),
                          y_off=y_off, n1=self.nin, n2=0, vr_in=ctypes.addressof(vr_in), identity=1)
 
     def initialize(self):
