@@ -313,8 +313,9 @@ class _DrivenFMU:
         vr_in, vr_out = self.args[4], self.args[6]
         get_real, set_real, do_step = (address(f) for f in raw_calls(self.fmu, 2))   # what the master's loop calls
         return Component(fmi_version=2, instance=ctypes.c_void_p(self.fmu.component).value,
-                         get_real=get_real, set_real=set_real, do_step=do_step, ny=self.nout, vr_out=ctypes.addressof(vr_out),
-                         y_off=y_off, n1=self.nin, n2=0, vr_in=ctypes.addressof(vr_in), identity=1)
+                         get_real=get_real, set_real=set_real, do_step=do_step, ny=self.nout,
+                         vr_out=ctypes.addressof(vr_out), y_off=y_off, n1=self.nin, n2=0,
+                         vr_in=ctypes.addressof(vr_in), identity=1)
 
     def initialize(self):
         fmu = self.fmu
