@@ -162,6 +162,17 @@ def failure_cost(ft: dict, stop: float) -> float:
     return 10.0 + (1.0 - ft["failed_at"] / stop)
 
 
+def geometric_mean(values) -> float:
+    """Of the positive ``values``: a target's cost over the tuning references."""
+    values = list(values)
+    return math.exp(sum(map(math.log, values)) / len(values))
+
+
+def margin_cost(margin: float, k_b: float) -> float:
+    """A barrier margin's cost: 1 at MARGIN_SHARE k_b, more below it."""
+    return (1.0 - margin / k_b) / (1.0 - MARGIN_SHARE)
+
+
 def case_cost(fts: list[dict], psfs: list[dict]) -> float:
     """J of one case over the tuning references (every run completed)."""
     per_ref = [target_values(ft, psf) for ft, psf in zip(fts, psfs)]
@@ -170,9 +181,9 @@ def case_cost(fts: list[dict], psfs: list[dict]) -> float:
         for j in range(2):
             if kind == "ratio<=":
                 ratios = [max(values[t][1][j], 1e-12) / bound for values in per_ref]
-                worst = max(worst, math.exp(sum(map(math.log, ratios)) / len(ratios)))
+                worst = max(worst, geometric_mean(ratios))
             else:
-                worst = max(worst, max((1.0 - values[t][1][j] / ft["k_b"][j]) / (1.0 - MARGIN_SHARE)
+                worst = max(worst, max(margin_cost(values[t][1][j], ft["k_b"][j])
                                        for values, ft in zip(per_ref, fts)))
     return worst
 
@@ -251,11 +262,11 @@ class Evaluator:
         for t, entry in enumerate(per_ref[0]):
             for j in range(2):
                 if entry["kind"] == "margin>0":
-                    worst = max(worst, max((1.0 - entries[t]["values"][j] / ft["k_b"][j]) / (1.0 - MARGIN_SHARE)
+                    worst = max(worst, max(margin_cost(entries[t]["values"][j], ft["k_b"][j])
                                            for entries, ft in zip(per_ref, fts)))
                 else:
                     costs = [target_cost(entries[t], j) for entries in per_ref]
-                    worst = max(worst, math.exp(sum(map(math.log, costs)) / len(costs)))
+                    worst = max(worst, geometric_mean(costs))
         return worst
 
     def cost(self, x: dict, bound: float = math.inf) -> float:
