@@ -8,7 +8,7 @@ import threading
 import traceback
 from pathlib import Path
 
-from . import compare
+from .studies import compare
 
 from ftlm_cosim.master import COUPLINGS
 from ftlm_io.errors import FtlmError
@@ -76,7 +76,7 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="batch runs: parameter grid / Monte Carlo from a TOML spec, or --preset settling")
     sweep_cli.add_arguments(w)
 
-    from . import robustness
+    from .studies import robustness
 
     y = sub.add_parser("study", help="studies on the sweep machinery: robustness (coupling x step size map, "
                                       "docs/robustness.md)")
@@ -189,7 +189,7 @@ def _cmd_bench(args):
 
 
 def _cmd_study(args):
-    from . import robustness
+    from .studies import robustness
 
     return robustness.run(args) or 0
 

@@ -43,7 +43,7 @@ Issue 15 (docs/reproduction.md):
 
 Issue 14 (docs/ssp.md, "Which set FTLM.ssp binds"):
 
-* ``robust-simulation``: variant 1 tuned (on other references, ftlm/robust_tuning.py) to
+* ``robust-simulation``: variant 1 tuned (on other references, ftlm/studies/robust_tuning.py) to
   survive the one-step delay of Jacobi coupling at 1 and 2 ms;
 * ``robust-shaped``: the same law retuned on other, input-shaped references (the shaper of
   ``shaped``) to survive it AND meet ftlm compare's paper-simulation targets; FTLM.ssp's
@@ -209,7 +209,7 @@ PAPER_DECOUPLED_SHAPED: dict[str, float] = {**PAPER_DECOUPLED, **matching_shaper
 
 # Variant 1 tuned to survive a one-step torque delay (Jacobi coupling: libcosim, fmpy's
 # simulate_ssp) at h = 1 and 2 ms, on references the scoring never uses: the search of
-# ftlm/robust_tuning.py (seed 1, 250 random draws + 400 ES steps, J = 1.001 on the tuning
+# ftlm/studies/robust_tuning.py (seed 1, 250 random draws + 400 ES steps, J = 1.001 on the tuning
 # references), from the paper's Section 4.1 gains; values rounded to 4 significant digits.
 # k_b and the RBF widths stay the paper's; plant and PSF as in paper-simulation. With
 # gamma != 0 the fed rate is not the derivative of the fed output: the law plus
@@ -227,7 +227,7 @@ ROBUST_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_ROBUST_FIXED_TIME}
 # Issue 14 item 3: the law on the composite output on the shaped reference (the shaper of
 # `shaped`, matched to the plant), tuned to survive Jacobi coupling at 1 and 2 ms AND meet ftlm
 # compare's current paper-simulation targets against PSF on the same shaped reference: the
-# search `python -m ftlm.robust_tuning search --for robust-shaped` (seed 1, 150 ES steps, 859 runs,
+# search `python -m ftlm.studies.robust_tuning search --for robust-shaped` (seed 1, 150 ES steps, 859 runs,
 # 499 s; J = 0.7613 on the shaped tuning references, every target held on each of them), from
 # robust-simulation's values, on the shaped tuning references only (never the paper's); values
 # rounded to 4 significant digits (J unchanged). Scored once afterwards on the paper's shaped

@@ -102,7 +102,7 @@ def run(args) -> int:
             say(f"building FMUs and SSPs into {args.build_dir}")
             build_all(args.build_dir)
     if args.preset == "shaping-sensitivity":
-        from .shaping_sensitivity import score, sensitivity_runs, sensitivity_spec, write_outputs
+        from .studies.shaping_sensitivity import score, sensitivity_runs, sensitivity_spec, write_outputs
 
         spec = sensitivity_spec(args.build_dir, args.output, args.parameters or "shaped",
                                 args.stop_time if args.stop_time is not None else 20.0, args.step_size)
@@ -115,7 +115,7 @@ def run(args) -> int:
         say(f"wrote {out['figure']}, {out['report']}, {report.summary_path}")
         return 0
     if args.preset == "settling":
-        from .settling import settling_runs, settling_spec, write_settling_outputs
+        from .studies.settling import settling_runs, settling_spec, write_settling_outputs
 
         spec = settling_spec(args.build_dir, args.output or Path("results/sweep-settling"),
                              args.parameters or "paper-simulation",

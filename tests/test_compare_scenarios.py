@@ -9,7 +9,7 @@ import math
 import pytest
 
 from ftlm.cli import main
-from ftlm.compare import GENERALISATION_REFERENCE, SCENARIOS, TARGETS
+from ftlm.studies.compare import GENERALISATION_REFERENCE, SCENARIOS, TARGETS
 from ftlm.parameter_sets import PARAMETER_SETS
 from ftlm_analysis.metrics import WINDOWS_S
 from ftlm_controller.reference import ReferenceParams

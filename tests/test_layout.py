@@ -57,6 +57,27 @@ def test_imports_go_downward_only():
     assert not wrong, "\n".join(wrong)
 
 
+def test_the_studies_sit_below_the_command_line():
+    # ftlm/studies/: every study a module of its own, imported by the command line, never importing it
+    studies = ROOT / "ftlm" / "studies"
+    assert {p.stem for p in studies.glob("*.py")} >= {"compare", "robustness", "robust_tuning", "settling",
+                                                       "rig_study", "shaping_sensitivity"}
+    wrong = []
+    for path in sorted(studies.rglob("*.py")):
+        tree = ast.parse(path.read_text(), filename=str(path))
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom):
+                module = node.module or ""
+                base = {0: "", 1: "ftlm.studies", 2: "ftlm"}[node.level]
+                absolute = ".".join(part for part in (base, module) if part)
+                names = {a.name for a in node.names}
+                if absolute == "ftlm.cli" or (absolute == "ftlm" and "cli" in names):
+                    wrong.append(f"{path.relative_to(ROOT)} imports the command line")
+            elif isinstance(node, ast.Import) and any(a.name == "ftlm.cli" for a in node.names):
+                wrong.append(f"{path.relative_to(ROOT)} imports the command line")
+    assert not wrong, "\n".join(wrong)
+
+
 def test_the_table_has_no_cycle():
     # a layer order exists: repeatedly peel the packages whose allowed imports are all peeled
     left, order = dict(ALLOWED), []

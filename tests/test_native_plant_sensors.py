@@ -86,7 +86,7 @@ def closed_loop_torques():
     """set name -> (torques (n, 2), step sizes (n,), true angles (n + 1, 4)) of a 20 s in-process
     closed loop with the set's fixed-time controller on the Python plant
     (ftlm_analysis.closed_loop; its steps t_k+1 - t_k jitter in the last bits, as a master's)."""
-    from ftlm.rig_study import make_controllers, make_plant
+    from ftlm.studies.rig_study import make_controllers, make_plant
     from ftlm_analysis.closed_loop import simulate
     from ftlm_controller import ReferenceGenerator
 

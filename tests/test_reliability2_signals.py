@@ -194,7 +194,7 @@ def test_grid_over_the_limit_is_refused_before_it_is_expanded(tmp_path, built_pr
             load_spec(spec)
         assert time.perf_counter() - started < 5.0
         assert f"{MAX_RUNS} runs per sweep" in str(raised.value)
-    from ftlm.settling import settling_runs, settling_spec
+    from ftlm.studies.settling import settling_runs, settling_spec
 
     spec = settling_spec(built_products["FTLM"].parent, tmp_path / "s", "paper-simulation", 1.0, 1e-3, 0.5)
     with pytest.raises(FtlmError, match=r"--points 1000000: 2000000 runs, more than the limit"):

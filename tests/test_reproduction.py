@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ftlm_analysis.closed_loop import simulate
-from ftlm.compare import evaluate_targets
+from ftlm.studies.compare import evaluate_targets
 from ftlm_analysis.metrics import WINDOWS_S, run_metrics
 from ftlm_controller import FixedTimeGains, PSFController, PSFGains, ReferenceGenerator
 from ftlm_controller.variants import make_fixed_time

@@ -1,7 +1,7 @@
 """robust-simulation (issue 14), FTLM.ssp's default binding until robust-shaped (tests/test_robust_shaped.py):
 a loop that works in every importer, on the plain reference.
 
-It was tuned on other references (ftlm/robust_tuning.py); here it is scored on the paper's
+It was tuned on other references (ftlm/studies/robust_tuning.py); here it is scored on the paper's
 reference over 20 s. Measured: completes under Gauss-Seidel and Jacobi coupling at 1 and 2 ms
 with the law's barrier margin >= 0.38 rad on both joints. Of ftlm compare's paper-simulation
 targets against PSF under the same coupling it meets vibration RMS, peak torque, both barrier
@@ -15,10 +15,10 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ftlm.compare import evaluate_targets
+from ftlm.studies.compare import evaluate_targets
 from ftlm.interop import run_libcosim
 from ftlm.parameter_sets import PARAMETER_SETS
-from ftlm.robust_tuning import run_case
+from ftlm.studies.robust_tuning import run_case
 from ftlm_cosim.master import simulate
 from ssp.package import SSPPackage
 from test_interop_support import ANGLES, product  # noqa: F401

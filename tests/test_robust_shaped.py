@@ -1,7 +1,7 @@
 """robust-shaped (issue 14 item 3): the fixed-time set FTLM.ssp binds by default, a loop that works
 in every importer and meets the paper-simulation targets.
 
-It was tuned on other, shaped references (ftlm/robust_tuning.py, ``search --for robust-shaped``);
+It was tuned on other, shaped references (ftlm/studies/robust_tuning.py, ``search --for robust-shaped``);
 here it runs on the paper's shaped reference: through the master under Jacobi coupling (the
 one-step delay of libcosim and fmpy's simulate_ssp) at 1 and 2 ms, in libcosim bit for bit, and
 in process against ftlm compare's targets (docs/ssp.md, "Which set FTLM.ssp binds").
@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 
 from ftlm.cli import main
-from ftlm.compare import SCENARIOS, evaluate_targets
+from ftlm.studies.compare import SCENARIOS, evaluate_targets
 from ftlm.interop import run_libcosim
 from ftlm.parameter_sets import PARAMETER_SETS, matching_shaper
-from ftlm.robust_tuning import run_case
+from ftlm.studies.robust_tuning import run_case
 from ftlm_analysis.metrics import resolution_floors
 from ftlm_cosim.master import Simulation, simulate
 from ssp.package import SSPPackage
@@ -111,8 +111,8 @@ def test_the_compare_scenario_pits_robust_shaped_against_psf_on_the_same_shaped_
 
 
 def test_the_search_cost_of_a_target_is_at_most_1_exactly_where_compare_says_it_holds():
-    from ftlm.compare import TARGETS
-    from ftlm.robust_tuning import target_cost
+    from ftlm.studies.compare import TARGETS
+    from ftlm.studies.robust_tuning import target_cost
     from ftlm_analysis.metrics import STEADY_STATE_BASES, WINDOWS_S, window_key
 
     keys = []

@@ -8,7 +8,7 @@ import pytest
 
 from ftlm.cli import main
 from ftlm_batch.sweep import read_rows
-from ftlm.robustness import CONFIGURATIONS, margin_share, robustness_runs, robustness_spec
+from ftlm.studies.robustness import CONFIGURATIONS, margin_share, robustness_runs, robustness_spec
 
 
 def test_study_writes_the_table_and_the_figure(built_products, tmp_path, capsys):

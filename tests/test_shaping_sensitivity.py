@@ -5,7 +5,7 @@ import pytest
 
 from ftlm.cli import main
 from ftlm.parameter_sets import PARAMETER_SETS
-from ftlm.shaping_sensitivity import MODE_SCALES, cases, score, sensitivity_spec
+from ftlm.studies.shaping_sensitivity import MODE_SCALES, cases, score, sensitivity_spec
 from ftlm_batch.sweep import read_rows
 from ftlm_io.errors import FtlmError
 

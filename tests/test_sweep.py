@@ -251,7 +251,7 @@ def test_settling_preset_writes_figure_and_verdict(tmp_path, build, capsys):
 
 
 def test_settling_verdict_logic():
-    from ftlm.settling import verdict
+    from ftlm.studies.settling import verdict
 
     flat = {"FTLM": {"fraction": [0.1, 0.5, 0.9], "t": [1.0, 1.1, 1.2], "settled": [True] * 3, "failed": []}}
     steep = {"FTLM": {"fraction": [0.1, 0.5, 0.9], "t": [1.0, 2.0, 5.0], "settled": [True] * 3, "failed": []}}

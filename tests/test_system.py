@@ -60,7 +60,7 @@ def test_master_reproduces_the_in_process_loop_bit_for_bit(built_products, syste
 ])
 def test_master_jacobi_coupling_reproduces_the_in_process_jacobi_loop(built_products, system, parameter_set,
                                                                       stop, step):
-    from ftlm.rig_study import make_controllers, make_plant
+    from ftlm.studies.rig_study import make_controllers, make_plant
 
     values = PARAMETER_SETS[parameter_set]
     result = simulate(built_products[system], stop_time=stop, step_size=step, parameter_set=parameter_set,

@@ -49,7 +49,7 @@ import numpy as np
 from ftlm_io.atomic import check_folder, locked, write_text
 from ftlm_io.version import generation_tool, version
 
-from . import paper
+from .. import paper
 from ftlm_analysis.figures import write_figures
 from ftlm_analysis.metrics import (KEYS, STEADY_STATE_BASES, WINDOWS_S, TIE, WIN, floor_of, outcome,
                                    resolution_floors, run_metrics, window_key)
@@ -103,7 +103,7 @@ def _tuned_controller(tuned_set: str, feedback_only: bool = False) -> tuple:
     """A tuned set's controller values that differ from the paper's set it was tuned from, as
     overrides (to put its controller on another plant); ``feedback_only``: only the deflection
     feedback (variant, beta, gamma: what PSF takes of it)."""
-    from .parameter_sets import PARAMETER_SETS, TUNED_FROM
+    from ..parameter_sets import PARAMETER_SETS, TUNED_FROM
 
     tuned, paper = PARAMETER_SETS[tuned_set], PARAMETER_SETS[TUNED_FROM[tuned_set]]
     return tuple((k, v) for k, v in tuned.items()
@@ -177,8 +177,8 @@ SCENARIOS: dict[str, Scenario] = {
                            "fixed-time + deflection feedback (robust-shaped), shaped reference")},
         (Comparison("fixed_time", "psf", "paper-simulation"),
          Comparison("fixed_time_as_written", "psf", "paper-simulation")),
-        note="`robust-shaped` was tuned on other shaped references (ftlm/robust_tuning.py), never on this one; "
-             "under Jacobi coupling: `python -m ftlm.robust_tuning score --set robust-shaped` (docs/ssp.md)."),
+        note="`robust-shaped` was tuned on other shaped references (ftlm/studies/robust_tuning.py), never on this one; "
+             "under Jacobi coupling: `python -m ftlm.studies.robust_tuning score --set robust-shaped` (docs/ssp.md)."),
     "paper-decoupled": Scenario(
         "paper Section 4 simulation on a decoupled, light, stiff link 2 (h = 0, J2 = 0.0064, Ks2 = 6.9)",
         "compare-paper-decoupled", paper.SIMULATION,
@@ -315,7 +315,7 @@ def _run(args, out_dir, scenario) -> int:
 
 def run_values(spec: Run) -> dict:
     """The parameter values of a run as far as our sets know them: the set, then the overrides."""
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     return {**PARAMETER_SETS[spec.parameter_set], **dict(spec.overrides)}
 

@@ -1,14 +1,14 @@
 """How the ``robust-simulation`` and ``robust-shaped`` parameter sets were found (issue 14): one
 search, parameterised (``SEARCHES``), that never sees the paper's reference.
 
-    .venv/bin/python -m ftlm.robust_tuning search [--for robust-simulation | robust-shaped] [--seed 1]
-    .venv/bin/python -m ftlm.robust_tuning score [--set robust-simulation | robust-shaped]
+    .venv/bin/python -m ftlm.studies.robust_tuning search [--for robust-simulation | robust-shaped] [--seed 1]
+    .venv/bin/python -m ftlm.studies.robust_tuning score [--set robust-simulation | robust-shaped]
 
 Goal: a fixed-time set that completes under Jacobi coupling (the one-step torque delay of
 libcosim and fmpy's simulate_ssp) at h = 1 and 2 ms with the law's |f1| inside k_b, and
 meets the paper-simulation targets of ``ftlm compare`` against PSF under either coupling
 (``robust-simulation``'s search scored them as they were then, ``SEARCH_TARGETS``; ``score``
-and ``robust-shaped``'s search use the current ftlm/compare.py ``TARGETS``).
+and ``robust-shaped``'s search use the current ftlm/studies/compare.py ``TARGETS``).
 
 Rule: a set is never tuned on the run that scores it. ``search`` scores candidates only on
 ``TUNING_REFERENCES``, square waves with other amplitudes and periods than the paper's
@@ -106,7 +106,7 @@ BOX = {"beta_1": (-2.0, 1.0), "beta_2": (-2.0, 1.0), "gamma_1": (-1.0, 3.0), "ga
 def candidate_values(x: dict, base: str = "paper-simulation") -> dict:
     """The parameter set of candidate ``x`` ({beta_i, gamma_i: value, multiplier name: factor}):
     the multipliers scale the gains of the shipped set ``base``."""
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     start = PARAMETER_SETS[base]
     values = dict(start)
@@ -191,7 +191,7 @@ def case_cost(fts: list[dict], psfs: list[dict]) -> float:
 def shaped_reference(reference: dict) -> dict:
     """``reference`` (ReferenceParams fields) passed through the shaper matched to the plant, as
     ``parameter_sets.matching_shaper`` matches it (every set searched has paper-simulation's plant)."""
-    from .parameter_sets import PAPER_SIMULATION, matching_shaper
+    from ..parameter_sets import PAPER_SIMULATION, matching_shaper
 
     return {**reference, **{k.split(".", 1)[1]: v for k, v in matching_shaper(PAPER_SIMULATION).items()}}
 
@@ -238,7 +238,7 @@ SEARCHES = {
 class Evaluator:
     def __init__(self, references=TUNING_REFERENCES, cases=CASES, shaped: bool = False,
                  current_targets: bool = False, base: str = "paper-simulation"):
-        from .parameter_sets import PAPER_SIMULATION
+        from ..parameter_sets import PAPER_SIMULATION
 
         self.references = tuple((label, shaped_reference(ref) if shaped else ref, stop)
                                 for label, ref, stop in references)
@@ -294,7 +294,7 @@ def search(iterations: int, seed: int, random_samples: int = 0, say=print, found
     """The search of ``SEARCHES[found]``: ``random_samples`` draws from ``BOX`` (the start
     included), then the (1+1)-ES from the best. Coordinates: beta, gamma as offsets from the
     start set's, multipliers in log (0: the start set)."""
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     spec = SEARCHES[found]
     rng = np.random.default_rng(seed)
@@ -343,7 +343,7 @@ def score(values: dict, say=print) -> bool:
     from ftlm_analysis.metrics import resolution_floors
 
     from .compare import evaluate_targets
-    from .parameter_sets import PAPER_SIMULATION
+    from ..parameter_sets import PAPER_SIMULATION
 
     reference = {k.split(".", 1)[1]: v for k, v in values.items() if k.startswith("reference.")}
     ok_all = True
@@ -366,7 +366,7 @@ def score(values: dict, say=print) -> bool:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ftlm.robust_tuning")
+    parser = argparse.ArgumentParser(prog="python -m ftlm.studies.robust_tuning")
     sub = parser.add_subparsers(dest="command", required=True)
     s = sub.add_parser("search", help="the search on the tuning references")
     s.add_argument("--for", dest="found", choices=list(SEARCHES), default="robust-simulation",
@@ -385,7 +385,7 @@ def main(argv=None) -> int:
         x, j = search(iterations, args.seed, random_samples, found=args.found)
         print(f"best J = {j:.4g}: " + ", ".join(f"{n} = {v:.4g}" for n, v in x.items()))
         return 0
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     return 0 if score(dict(PARAMETER_SETS[args.set])) else 1
 

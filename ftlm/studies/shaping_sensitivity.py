@@ -11,7 +11,7 @@ as written) and ``FTLM_PSF.ssp`` (PSF), both with the parameter set (``shaped`` 
   link 2 (``PLANT_CASES``), the shaper kept at the set's (nominal) modes.
 
 Each case's pair is scored on the targets of ``ftlm compare``'s shaped scenarios
-(ftlm.compare.TARGETS["paper"], with the same windows, floors and rules). The barrier target
+(ftlm.studies.compare.TARGETS["paper"], with the same windows, floors and rules). The barrier target
 uses ``barrier_margin_min_rad`` (the hub error of the true state): for the law as written the
 law's f1 is the hub error, and on the rig the two differ by at most the encoder's resolution.
 A run that fails (the barrier guard stops it) fails every target of its case. Writes into the
@@ -41,7 +41,7 @@ SHAPED_SETS = ("shaped", "virtual-rig-shaped", "paper-decoupled-shaped")
 
 def cases(parameter_set: str) -> list[tuple[str, str, dict]]:
     """[(case label, group, overrides)] for the set (module doc)."""
-    from .parameter_sets import PARAMETER_SETS, matching_shaper
+    from ..parameter_sets import PARAMETER_SETS, matching_shaper
 
     values = PARAMETER_SETS[parameter_set]
     out = [("nominal", "nominal", {})]
@@ -54,7 +54,7 @@ def cases(parameter_set: str) -> list[tuple[str, str, dict]]:
             value = factor   # an absolute payload [kg]: the set has none
         else:
             if defaults is None:
-                from .parameter_sets import plant_parameters
+                from ..parameter_sets import plant_parameters
                 defaults = plant_parameters(values)
             value = getattr(defaults, key.split(".", 1)[1]) * factor
         out.append((label, "plant", {key: value}))

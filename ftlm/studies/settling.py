@@ -47,7 +47,7 @@ def settling_spec(build_dir=Path("build"), output=Path("results/sweep-settling")
 
 
 def _k_b(parameter_set):
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     if parameter_set not in PARAMETER_SETS:
         raise FtlmError(f"--parameters {parameter_set!r}: the settling preset needs one of {', '.join(PARAMETER_SETS)}")
@@ -80,7 +80,7 @@ def lambda_max_J(parameter_set) -> float:
     from ftlm_plant.dynamics import mass_matrix, model_constants
     from ftlm_plant.parameters import parameters_from_dict
 
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     plant = {k.split(".", 1)[1]: v for k, v in PARAMETER_SETS[parameter_set].items() if k.startswith("plant.")}
     c = model_constants(parameters_from_dict(plant))
@@ -92,7 +92,7 @@ def t_max_bound(parameter_set):
     from ftlm_controller import FixedTimeGains, fixed_time_settling_bound
     from ftlm_controller.gains import fixed_time_gains_from_dict
 
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     names = {f for f in FixedTimeGains().as_dict()}
     gains = fixed_time_gains_from_dict({k.split(".", 1)[1]: v for k, v in PARAMETER_SETS[parameter_set].items()

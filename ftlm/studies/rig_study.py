@@ -1,9 +1,9 @@
 """The virtual-rig studies of docs/reproduction.md, in process (``ftlm_analysis.closed_loop``).
 
-    .venv/bin/python -m ftlm.rig_study ablation [--stop 10] [--set tuned-virtual-rig]
-    .venv/bin/python -m ftlm.rig_study robustness [--stop 20]
-    .venv/bin/python -m ftlm.rig_study window [--set old|psf] [--network-scale2 0.1]
-    .venv/bin/python -m ftlm.rig_study simulation [--stop 20]
+    .venv/bin/python -m ftlm.studies.rig_study ablation [--stop 10] [--set tuned-virtual-rig]
+    .venv/bin/python -m ftlm.studies.rig_study robustness [--stop 20]
+    .venv/bin/python -m ftlm.studies.rig_study window [--set old|psf] [--network-scale2 0.1]
+    .venv/bin/python -m ftlm.studies.rig_study simulation [--stop 20]
 
 ``ablation``: PSF (set ``virtual-rig``) and the fixed-time variant (``--set``; ``old`` = the
 simulation's retuning on the rig plant, the previous ``tuned-virtual-rig``) with one part
@@ -57,7 +57,7 @@ ROBUSTNESS = (
 
 
 def parameter_set(name: str) -> dict:
-    from . import parameter_sets as sets
+    from .. import parameter_sets as sets
 
     if name == "old":   # the simulation's retuning on the rig plant (previous tuned-virtual-rig)
         return {**sets.VIRTUAL_RIG, **sets._TUNED_FIXED_TIME}
@@ -141,7 +141,7 @@ def _pair(m, key, digits=3):
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ftlm.rig_study")
+    parser = argparse.ArgumentParser(prog="python -m ftlm.studies.rig_study")
     parser.add_argument("study", choices=("ablation", "robustness", "window", "simulation"))
     parser.add_argument("--network-scale2", type=float, default=1.0)
     parser.add_argument("--stop", type=float, default=None, help="default: 10 s (ablation), 20 s (robustness)")

@@ -104,7 +104,7 @@ def robustness_runs(spec, configurations=tuple(CONFIGURATIONS), couplings=COUPLI
 
 # -- the report ----------------------------------------------------------------------------------
 def _k_b(parameter_set):
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     values = PARAMETER_SETS.get(parameter_set, {})
     return [values.get(f"controller.k_b_{j}", math.nan) for j in (1, 2)]
@@ -313,7 +313,7 @@ def abruptness(rows) -> str | None:
 
 # -- command line ----------------------------------------------------------------------------------
 def add_arguments(p) -> None:
-    from .sweep_cli import _positive_float, _positive_int
+    from ..sweep_cli import _positive_float, _positive_int
 
     p.add_argument("study", choices=["robustness"], help="robustness: the map of docs/robustness.md")
     p.add_argument("--build-dir", type=Path, default=Path("build"),
@@ -335,7 +335,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ftlm_batch.sweep import run_sweep
 
-    from .parameter_sets import PARAMETER_SETS
+    from ..parameter_sets import PARAMETER_SETS
 
     def say(text):
         if not args.quiet:
@@ -343,7 +343,7 @@ def run(args) -> int:
 
     ssps = [args.build_dir / "FTLM.ssp", args.build_dir / "FTLM_PSF.ssp"]
     if not all(p.is_file() for p in ssps):
-        from .build import build_all
+        from ..build import build_all
 
         say(f"building FMUs and SSPs into {args.build_dir}")
         build_all(args.build_dir)
