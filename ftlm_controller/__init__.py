@@ -1,4 +1,4 @@
-"""Control laws for the flexible two-link manipulator (plain numpy/scipy, no FMI).
+"""Control laws for the flexible two-link manipulator (plain numpy, no FMI).
 
 * FixedTimeController: the paper's NN fixed-time law (Section 3, eqs. 12-22, 32-33).
 * PSFController: the partial state feedback baseline (eq. 73).

@@ -1,10 +1,10 @@
-"""Physics of the flexible two-link manipulator (FTLM), plain numpy/scipy.
+"""Physics of the flexible two-link manipulator (FTLM), plain numpy.
 
 Lumped model: q = [theta1, alpha1, theta2, alpha2] (hub angle 1, deflection
 of link 1, hub angle 2 relative to the tip of link 1, deflection of link 2),
 paper eq. 1 with the input deadzone of paper eq. 2.  See docs/plant.md.
 
-The bottom layer: imports numpy and scipy only, nothing of ours (no FMI, no SSP).
+The bottom layer: imports numpy only, nothing of ours (no FMI, no SSP).
 """
 
 from .actuator import applied_torque, deadzone, saturate

@@ -196,11 +196,15 @@ def linearisation(c: ModelConstants) -> Tuple[np.ndarray, np.ndarray]:
 def natural_frequencies(c: ModelConstants) -> np.ndarray:
     """Undamped natural angular frequencies [rad/s] of the two flexible
     modes with free hubs (generalised eigenproblem K v = w^2 M0 v; the two
-    zero eigenvalues are the rigid-body modes and are dropped), ascending."""
-    from scipy.linalg import eigh
+    zero eigenvalues are the rigid-body modes and are dropped), ascending.
+
+    M0 is symmetric positive definite, so with M0 = L L^T (Cholesky) the problem is the
+    symmetric standard one L^-1 K L^-T u = w^2 u (numpy alone: no scipy in the core install)."""
     m0, k = linearisation(c)
-    w2 = eigh(k, m0, eigvals_only=True)
-    return np.sqrt(np.sort(w2)[2:])
+    lower_inverse = np.linalg.inv(np.linalg.cholesky(m0))
+    symmetric = lower_inverse @ k @ lower_inverse.T
+    w2 = np.linalg.eigvalsh(0.5 * (symmetric + symmetric.T))
+    return np.sqrt(np.clip(np.sort(w2)[2:], 0.0, None))
 
 
 def clamped_hub_modes(params: PlantParameters, elbow_angle: float = 0.0
