@@ -17,5 +17,5 @@ def test_readme_names_the_two_commands_that_ci_runs():
     readme = (ROOT / "README.md").read_text()
     ci = (ROOT / ".ci" / "run").read_text()
     assert "pip install -e . && .venv/bin/ftlm compare" in readme
-    assert ".venv/bin/pip install -e '.[test]' && .venv/bin/python -m pytest -q" in readme
-    assert "pip install --quiet -e '.[test]'" in ci and "python -m pytest -q" in ci
+    assert ".venv/bin/pip install -e '.[test]' && .venv/bin/python -m pytest -q -n auto" in readme
+    assert "pip install --quiet -e '.[test]'" in ci and "python -m pytest -q -n auto" in ci
