@@ -54,7 +54,13 @@ JACOBI = "jacobi"               # outputs exchanged after the step, as libcosim 
 COUPLINGS = (GAUSS_SEIDEL, JACOBI)
 FLUSH_ROWS = 1000
 MAX_STEPS = 10 ** 10   # communication steps per run (at ~10 us per step: more than a day)
-_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]   # fmi2Status; fmi3Status ends at fatal
+
+
+def _status_label(status: int, fmi_version: int = 2) -> str:
+    """The name of an FMI status, or "illegal status N" for a value the version's enum lacks."""
+    defined = len(_STATUS) if fmi_version == 2 else len(_STATUS) - 1
+    return _STATUS[status] if 0 <= status < defined else f"illegal status {status}"
 
 
 @dataclass
@@ -158,6 +164,7 @@ class _Log:
         from .fmu_log import callbacks
 
         self.name = name
+        self.fmi_version = fmi_version
         self.errors: list[str] = []
         self.callbacks, self.key = callbacks(self._receive) if fmi_version == 2 else (None, None)
 
@@ -166,10 +173,10 @@ class _Log:
         self._receive(status, message.decode("utf-8", "replace") if message else "")
 
     def _receive(self, status, text):
-        if status >= 3:
+        label = _status_label(status, self.fmi_version)
+        if status >= 3 or label.startswith("illegal"):
             self.errors.append(text)
-        if status >= 1:
-            label = _STATUS[status] if status < len(_STATUS) else status
+        if status != 0:
             sys.stderr.write(f"ftlm: {self.name}: [{label}] {text}\n")
 
     def take_error(self) -> str:
@@ -265,8 +272,9 @@ def _status_error(comp, func, status, t):
     # after fmi2Fatal not called at all (FMI 2.0, section 2.1.3; the same in FMI 3.0)
     if status >= 3 and status > comp.failed:
         comp.failed = status
-    func = call_name(getattr(comp, "fmi_version", 2), func)
-    label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+    version = getattr(comp, "fmi_version", 2)
+    func = call_name(version, func)
+    label = _status_label(status, version)
     reason = comp.log.take_error()
     error = FtlmError(f"component {comp.name}: {func} returned {label} at t = {t:.9g} s"
                       + (f": {reason}" if reason else ""))
@@ -562,6 +570,9 @@ class Simulation:
         if coupling not in COUPLINGS:
             raise FtlmError(f"coupling {coupling!r}: expected one of {', '.join(COUPLINGS)}")
         t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size)
+        ns = nanosecond_clock(t0, h, t_end) if coupling == JACOBI else None
+        if ns is not None:   # counted on the clock the loop will use
+            n_steps = step_count(t0, t_end, h, lambda k: (ns[0] + k * ns[1]) / 1e9)
         values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
 
         wall0 = _time.perf_counter()
@@ -660,10 +671,9 @@ class Simulation:
         if jacobi:
             # libcosim's clock: integer nanoseconds, t_k = (t0 + k h in ns) / 1e9 as a double, so the
             # times and step sizes handed to the FMUs are libcosim's to the bit (time.hpp)
-            h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
-            plan.nanoseconds = int(h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0
-                                   and abs(t0_ns) + n_steps * h_ns < 2 ** 53)
-            plan.h_ns, plan.t0_ns = (h_ns, t0_ns) if plan.nanoseconds else (0, 0)
+            ns = nanosecond_clock(t0, h, t_end)
+            plan.nanoseconds = int(ns is not None)
+            plan.t0_ns, plan.h_ns = ns if ns is not None else (0, 0)
         return plan, comps, table
 
     def _step(self, t0, t_end, h, n_steps, writer, show, jacobi):
@@ -730,7 +740,8 @@ class Simulation:
 def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[float, float, float, int]:
     """(t0, t_end, h, number of steps), every value checked before use: finite, in order,
     and a step count that is a finite number no larger than MAX_STEPS (--stop-time 1e308,
-    --step-size 5e-324 or a start time of -1e308 would overflow it)."""
+    --step-size 5e-324 or a start time of -1e308 would overflow it), with steps the clock can
+    resolve (:func:`step_count`)."""
     def number(value, what):
         try:
             x = float(value)
@@ -759,7 +770,54 @@ def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[fl
     if not math.isfinite(span) or not math.isfinite(steps) or steps > MAX_STEPS:   # e.g. --step-size 1e-300
         raise FtlmError(f"step size {h!r} s over {span:g} s is {steps:.3g} steps, "
                         f"more than {MAX_STEPS:.0e}: choose a larger step size or a shorter run")
-    return t0, t_end, h, max(1, math.ceil(steps - 1e-9))
+    spacing = math.ulp(max(abs(t0), abs(t_end)))
+    if h < CLOCK_RESOLUTION_ULPS * spacing:
+        raise FtlmError(f"step size {h!r} s is below the resolution of the clock between {t0!r} and {t_end!r} s: "
+                        f"doubles there are {spacing:.3g} s apart and a step must be at least "
+                        f"{CLOCK_RESOLUTION_ULPS} times that ({CLOCK_RESOLUTION_ULPS * spacing:.3g} s) for "
+                        "t0 + k h to advance evenly; choose a larger step size or a start time nearer 0")
+    return t0, t_end, h, step_count(t0, t_end, h)
+
+
+# a step must span this many doubles at the run's largest time (else t0 + k h advances unevenly)
+CLOCK_RESOLUTION_ULPS = 64
+
+
+def plain_clock(t0, h):
+    """The master's clock: t_k = t0 + k h, computed (one multiplication, one addition), not accumulated."""
+    return lambda k: t0 + k * h
+
+
+def nanosecond_clock(t0, h, t_end):
+    """libcosim's clock (Jacobi coupling) as (t0_ns, h_ns): t_k = (t0_ns + k h_ns) / 1e9, or None
+    when t0 and h are not whole nanoseconds or the times up to t_end (and two steps beyond) in ns
+    are not exact in a double (docs/ssp.md)."""
+    h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
+    if (h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0
+            and abs(t0_ns) + ((t_end - t0) / h + 2) * h_ns < 2 ** 53):
+        return t0_ns, h_ns
+    return None
+
+
+def step_count(t0, t_end, h, clock=None) -> int:
+    """The number of communication steps from t0 to t_end on ``clock`` (k -> t_k; default
+    :func:`plain_clock`): the smallest n >= 1 whose t_n reaches t_end within rounding,
+    ``t_n >= t_end - tolerance`` with tolerance = 4 doubles at the run's largest time + 1e-9 h.
+
+    The last step ends exactly at t_end (from t_n-1, which is below t_end by more than the
+    tolerance): it is never of size 0 or a rounding residue, and a stop time that is not a
+    multiple of h gets one shorter last step. Counted on the times the loop computes, not on
+    (t_end - t0) / h, whose rounding at a large t0 (1000.03691 - 1000 = 0.0369100000000344)
+    would add a step of size 0."""
+    time_at = plain_clock(t0, h) if clock is None else clock
+    tolerance = 4 * math.ulp(max(abs(t0), abs(t_end))) + h * 1e-9
+    reached = t_end - tolerance
+    n = max(1, math.ceil((t_end - t0) / h - 1e-9))   # within a step or two of the answer
+    while n > 1 and time_at(n - 1) >= reached:
+        n -= 1
+    while time_at(n) < reached:
+        n += 1
+    return n
 
 
 def _convert_override(var, value, name):

@@ -7,7 +7,8 @@
  * writers, the progress line, Ctrl-C between blocks, the error messages, terminate and free.
  * This file only makes the per-step calls, in the order and with the values the Python loops made
  * (docs/ssp.md), records each row (the state vector X = [time, Y, U]) into the writer's block,
- * and stops at a full block, at the end, or at the first call returning worse than a warning.
+ * and stops at a full block, at the end, or at the first call returning anything but OK or a
+ * warning (also a value outside the status enum: negative, or above fmi2Pending / fmi3Fatal).
  *
  * Loaded with ctypes, which releases the GIL for the call: a pythonfmu FMU takes the GIL inside
  * each of its FMI functions, and an FMU's log callback (a ctypes callback) takes it itself.
@@ -48,6 +49,10 @@ typedef struct {
 } ftlm_component;
 
 enum { CALL_GET_REAL = 0, CALL_SET_REAL = 1, CALL_DO_STEP = 2 };
+
+/* fmi2OK / fmi3OK (0) and fmi2Warning / fmi3Warning (1) let the run go on; every other int fails
+   it, also one no enum defines (a negative value is not "better than a warning") */
+static inline int status_fails(int s) { return s != 0 && s != 1; }
 enum { BLOCK_FULL = 0, FINISHED = 1, FAILED = 2 };
 
 /* one run; the layout is ftlm_cosim.stepping.Plan's */
@@ -135,13 +140,13 @@ static int step_all(ftlm_plan *p, int64_t rows) {
     for (size_t i = 0; i < p->ncomp; i++) {
         ftlm_component *c = &p->comps[i];
         int s = do_step(c, t, dt);
-        if (c->fmi_version == 3 && c->terminate && s <= 1) {
+        if (c->fmi_version == 3 && c->terminate && !status_fails(s)) {
             /* the FMU asks to stop: the run ends as after an error (ftlm_cosim.fmi_binding) */
             p->terminated = 1;
             p->terminate_time = c->last_time;
             s = 3;
         }
-        if (s > 1) {
+        if (status_fails(s)) {
             fail(p, i, CALL_DO_STEP, s, t, rows);
             return FAILED;
         }
@@ -157,7 +162,7 @@ static int get_all_outputs(ftlm_plan *p, double *Y, int64_t rows) {
     for (size_t i = 0; i < p->ncomp; i++) {
         ftlm_component *c = &p->comps[i];
         int s;
-        if (c->ny && (s = get_outputs(c, Y)) > 1) {
+        if (c->ny && status_fails(s = get_outputs(c, Y))) {
             fail(p, i, CALL_GET_REAL, s, p->t, rows);
             return FAILED;
         }
@@ -194,7 +199,7 @@ int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t st
                 ftlm_component *c = &p->comps[i];
                 size_t m = c->n1 + c->n2;
                 int s;
-                if (m && (s = set_inputs(c, Y, U, 0, m)) > 1)
+                if (m && status_fails(s = set_inputs(c, Y, U, 0, m)))
                     return fail(p, i, CALL_SET_REAL, s, p->t, n);
             }
         } else {
@@ -202,16 +207,16 @@ int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t st
             for (size_t i = 0; i < p->ncomp; i++) {
                 ftlm_component *c = &p->comps[i];
                 int s;
-                if (c->n1 && (s = set_inputs(c, Y, U, 0, c->n1)) > 1)
+                if (c->n1 && status_fails(s = set_inputs(c, Y, U, 0, c->n1)))
                     return fail(p, i, CALL_SET_REAL, s, p->t, n);
-                if (c->ny && (s = get_outputs(c, Y)) > 1)
+                if (c->ny && status_fails(s = get_outputs(c, Y)))
                     return fail(p, i, CALL_GET_REAL, s, p->t, n);
             }
             /* 2. the inputs whose sources were evaluated after the component */
             for (size_t i = 0; i < p->ncomp; i++) {
                 ftlm_component *c = &p->comps[i];
                 int s;
-                if (c->n2 && (s = set_inputs(c, Y, U, c->n1, c->n2)) > 1)
+                if (c->n2 && status_fails(s = set_inputs(c, Y, U, c->n1, c->n2)))
                     return fail(p, i, CALL_SET_REAL, s, p->t, n);
             }
         }
@@ -232,7 +237,7 @@ int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t st
  * from k h to (k + 1) h). One component: that FMU's own step cost, the limit any master over these
  * FMUs can reach, measured the way the master runs (from C; Python times the call). inputs[i]:
  * component i's n_steps x n1 values (row-major). Returns 0, or the status of the first call that
- * returned worse than a warning (*fail_component and *fail_step say which). */
+ * failed (status_fails) (*fail_component and *fail_step say which). */
 int ftlm_replay(ftlm_component *comps, size_t ncomp, const double *const *inputs, int64_t n_steps, double h,
                 double *Y, int64_t *fail_component, int64_t *fail_step) {
     for (int64_t k = 0; k < n_steps; k++) {
@@ -242,11 +247,11 @@ int ftlm_replay(ftlm_component *comps, size_t ncomp, const double *const *inputs
             int s = 0;
             if (c->n1)
                 s = set_real(c, c->vr_in, c->n1, inputs[i] + k * (int64_t)c->n1);
-            if (s <= 1 && c->ny)
+            if (!status_fails(s) && c->ny)
                 s = get_outputs(c, Y);
-            if (s <= 1)
+            if (!status_fails(s))
                 s = do_step(c, t, h);
-            if (s > 1) {
+            if (status_fails(s)) {
                 *fail_component = (int64_t)i;
                 *fail_step = k;
                 return s;
