@@ -11,7 +11,7 @@ numpy, pandas) reads both. tests/test_result_files.py checks the round trip bit 
 
 Formatting is the expensive part (about 0.1 us per value, against ~0.7 us with Python's
 %-format); pyarrow releases the GIL while it formats, so the master formats one block of
-rows on a thread while it steps the next (ftlm_cosim.master._CsvWriter). A column whose
+rows on a thread while it steps the next (ftlm_cosim.result_writers.CsvWriter). A column whose
 values are bit-identical to an earlier column's in the block is formatted once.
 """
 from __future__ import annotations

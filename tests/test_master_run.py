@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 
-import ftlm_cosim.master as master
+import ftlm_cosim.result_writers as result_writers
 from ftlm_io.errors import FtlmError
 from ftlm_cosim.master import Simulation, parse_override, simulate
 from ssp_fixtures import chain_files, chain_ssd, make_ssp, ssv, test_fmus  # noqa: F401
@@ -68,14 +68,14 @@ def test_reuse_with_reset_is_deterministic(tmp_path, test_fmus):
 
 def test_interrupted_run_leaves_readable_partial_csv(tmp_path, test_fmus, monkeypatch):
     # an interrupt arrives between blocks of rows (the compiled loop returns after each block)
-    original = master._CsvWriter.advance
+    original = result_writers.CsvWriter.advance
 
     def advance(self, n):
         original(self, n)
         if self.rows == 1500:
             raise KeyboardInterrupt
 
-    monkeypatch.setattr(master._CsvWriter, "advance", advance)
+    monkeypatch.setattr(result_writers.CsvWriter, "advance", advance)
     out = tmp_path / "res.csv"
     out.write_text("previous result\n")
     with pytest.raises(KeyboardInterrupt), Simulation(chain(tmp_path, test_fmus)) as sim:
