@@ -15,6 +15,7 @@ renamed on success; on failure kept as ``<stem>.partial<suffix>``, see :func:`pa
 from __future__ import annotations
 
 import collections
+import contextlib
 from pathlib import Path
 
 import numpy as np
@@ -201,17 +202,21 @@ class CsvWriter(BlockWriter):
 
 
 class RecordSink:
-    """A write-only file object over a RecordFile, for pyarrow's ParquetWriter."""
+    """A write-only file object for pyarrow's ParquetWriter: the bytes pyarrow writes wait here
+    until :meth:`commit` hands them to the RecordFile in one write, so the file only ever grows
+    by whole row groups (a failed write is cut back to the last one, ftlm_io.atomic.RecordFile).
+    pyarrow never sees a failed write (it would go on with a closed stream); the writer does."""
 
     closed = False
 
     def __init__(self, record_file):
         self._file = record_file
         self._position = 0
+        self._waiting = bytearray()
+        self.ends = []   # the file size after each committed piece (magic, then each row group)
 
     def write(self, data):
-        data = bytes(data)
-        self._file.write(data, records=0)
+        self._waiting += data
         self._position += len(data)
         return len(data)
 
@@ -224,14 +229,42 @@ class RecordSink:
     def close(self):
         self.closed = True
 
+    def take(self) -> bytes:
+        """The bytes written since the last commit (they are dropped here)."""
+        data, self._waiting = bytes(self._waiting), bytearray()
+        return data
+
+    def commit(self, records: int) -> None:
+        """Write the waiting bytes to the file as ``records`` rows; FtlmError naming the file."""
+        self._file.write(self.take(), records=records)
+        self.ends.append(self._file.size)
+
+
+def _cut_back(record_file, size: int, records: int) -> None:
+    """Shorten the RecordFile's temporary file to ``size`` bytes holding ``records`` rows.
+
+    RecordFile (ftlm_io.atomic) only cuts back its last write; a Parquet footer that does not fit
+    after the last complete row group needs the one before it, hence this reach into its file
+    descriptor (what RecordFile.write does itself on a failed write; the offset is moved back
+    too, or the next write would leave a hole of zeros)."""
+    import os
+
+    os.ftruncate(record_file._fd, size)
+    os.lseek(record_file._fd, size, os.SEEK_SET)
+    record_file.size, record_file.records = size, records
+
 
 class ParquetWriter(BlockWriter):
     """The same columns as the CSV (float64, the CSV's names) in a Parquet file (pyarrow).
 
     Binary doubles: nothing to format, exact by construction, about a third of the CSV's
     size. Row groups of ``ROW_GROUP_ROWS`` rows, through the same RecordFile as the CSV
-    (temporary file under the output's lock, renamed on success); on failure the Parquet
-    footer is written first, so the partial file holds the rows so far and is readable.
+    (temporary file under the output's lock, renamed on success), each in one write.
+
+    A failed or interrupted run keeps a valid Parquet file with every complete row group:
+    pyarrow's footer is closed into memory and cut to the row groups on disk
+    (ftlm_cosim.parquet_footer); when a write failed (disk full, file-size limit) and that
+    footer does not fit either, the last row groups are dropped until it does.
     """
 
     ROW_GROUP_ROWS = 65536
@@ -249,10 +282,18 @@ class ParquetWriter(BlockWriter):
         self._names = list(columns)
         try:
             schema = pa.schema([(c, pa.float64()) for c in self._names])
-            self._w = pq.ParquetWriter(RecordSink(self._file), schema, compression="snappy", use_dictionary=False)
+            self._sink = RecordSink(self._file)
+            # no page index: it would lie between the row groups and the footer, where a cut-back
+            # footer could not refer to it
+            self._w = pq.ParquetWriter(self._sink, schema, compression="snappy", use_dictionary=False,
+                                       write_page_index=False)
+            self._sink.commit(0)   # the leading magic
         except BaseException:
             self._file.discard()
             raise
+        self._group_rows = []   # rows of each row group on disk
+        self._tail = None       # pyarrow's footer, length and magic, once closed
+        self._failed = False    # a write failed: nothing more goes to the file
         self._tables = []
         self._queued = 0
         self._new_block()
@@ -275,23 +316,72 @@ class ParquetWriter(BlockWriter):
     def _write_group(self):
         import pyarrow as pa
 
-        if self._tables:
-            self._w.write_table(pa.concat_tables(self._tables), row_group_size=max(self._queued, 1))
-            self._file.records += self._queued   # complete rows in the file (its footer comes at close)
+        if self._tables and not self._failed:
+            rows = self._queued
+            self._w.write_table(pa.concat_tables(self._tables), row_group_size=max(rows, 1))
             self._tables, self._queued = [], 0
+            try:
+                self._sink.commit(rows)
+            except BaseException:
+                self._failed = True
+                raise
+            self._group_rows.append(rows)
+
+    def _footer(self) -> bytes:
+        """pyarrow's footer (of every row group it was given), closed into the sink, not written."""
+        from .parquet_footer import split_file_tail
+
+        if self._tail is None:
+            self._sink.take()   # a row group that did not reach the file
+            self._w.close()
+            self._tail = self._sink.take()
+        return split_file_tail(self._tail)
+
+    def _keep_readable(self) -> None:
+        """Give the row groups on disk a footer of their own (dropping the last ones while it
+        does not fit); with none left the file holds no row, and keep_partial removes it."""
+        from ftlm_io.errors import FtlmError
+
+        from .parquet_footer import file_tail, footer_of_first_row_groups
+
+        footer = self._footer()
+        keep = len(self._group_rows)
+        while keep > 0:
+            rows = sum(self._group_rows[:keep])
+            _cut_back(self._file, self._sink.ends[keep], rows)
+            try:
+                self._file.write(file_tail(footer_of_first_row_groups(footer, keep, rows)), records=0)
+                return
+            except FtlmError:
+                keep -= 1
+        _cut_back(self._file, self._sink.ends[0], 0)
 
     def close(self, ok):
+        if not self._failed:
+            try:
+                self._take_block()
+                self._write_group()
+                self._footer()   # every row group is on disk: pyarrow's footer is the file's
+                self._file.write(self._tail, records=0)
+            except BaseException:
+                self._failed = True
+                self._keep_partial()
+                raise
+        if self._failed:   # a write failed (raised when it did) or the footer could not be written
+            self._keep_partial()
+            return
+        self.path = self._file.commit() if ok else self._file.keep_partial()
+        self.rows = self._file.records
+
+    def _keep_partial(self):
+        if self.path is not None:   # kept already
+            return
         try:
-            self._take_block()
-            self._write_group()
-            self._w.close()
-        except BaseException:
-            self.path = self._file.keep_partial()
-            raise
-        if ok:
-            self.path = self._file.commit()
-        else:
-            self.path = self._file.keep_partial()
+            self._keep_readable()
+        except Exception:   # no readable file can be made: none is kept (the write's error says why)
+            with contextlib.suppress(Exception):
+                _cut_back(self._file, 0, 0)
+        self.path = self._file.keep_partial()
         self.rows = self._file.records
 
 
