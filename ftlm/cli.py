@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import threading
 import traceback
@@ -222,7 +223,14 @@ def main(argv=None) -> int:
             raise
         terminated = isinstance(e, Terminated)
         print(f"ftlm: error: {'terminated (SIGTERM)' if terminated else 'interrupted'}", file=sys.stderr)
-        return 143 if terminated else 130
+        code = 143 if terminated else 130
+        if getattr(e, "abandoned", False):
+            # the master gave up a thread that is inside an FMU call (everything is cleaned up):
+            # it can never be joined, and interpreter shutdown must not run beside it
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(code)
+        return code
     except (FtlmError, OSError, ValueError) as e:
         if args.debug:
             traceback.print_exc()

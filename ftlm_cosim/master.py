@@ -215,27 +215,55 @@ def _safe_folder_name(name: str) -> str:
 
 # Ctrl-C (and, under the ftlm command, SIGTERM) during a run. A Python FMU (pythonfmu) runs
 # its code in our interpreter, so a KeyboardInterrupt raised at an arbitrary point lands inside
-# an FMU's doStep/setReal/getReal half the time: pythonfmu turns it into fmi2Fatal and the run
-# ends as an FMU failure, or the process aborts. So the first signal only records itself; the
-# writers check after each block of rows (a safe point between FMI calls, outside the hot loop)
-# and raise there, with every row so far flushed: KeyboardInterrupt for SIGINT, Terminated
-# (a KeyboardInterrupt, ftlm_io.signals) for SIGTERM. A second signal interrupts at once.
-_PENDING: list = [None]   # the exception to raise at the next safe point
+# an FMU's doStep/setReal/getReal half the time: pythonfmu turns it into fmi2Fatal; and a native
+# FMU inside a long doStep never returns to Python at all. So the compiled loop runs on a thread
+# of its own and the main thread, which receives the signals, only watches it (_Interrupts):
+# the first signal sets the loop's stop flag, which it reads before each step (a safe point
+# between FMI calls: the rows so far are flushed, KeyboardInterrupt for SIGINT, Terminated,
+# a KeyboardInterrupt too, for SIGTERM, ftlm_io.signals). If the loop has not stopped within
+# GRACE_SECONDS (an FMU hangs in a call), or at a second signal, the run is abandoned: the rows
+# recorded so far are kept as the partial result, no FMI function is called again, and the
+# interrupt raised carries ``abandoned = True`` (the ftlm command then exits with os._exit,
+# because the thread inside the FMU can never be joined).
+GRACE_SECONDS = 0.5
+_POLL_SECONDS = 0.05
 
 
-def _check_interrupt():
-    pending = _PENDING[0]
-    if pending is not None:
-        _PENDING[0] = None
-        raise pending()
+class _Interrupts:
+    """The signals of one run and the run's stepping thread (see above)."""
+
+    def __init__(self, deferred):
+        self.deferred = deferred   # signal number -> (the handler it had, the exception it means)
+        self.pending = None        # the exception class of the first signal
+        self.first_at = None
+        self.again = False         # a second signal: abandon at once
+        self.plan = None           # the running loop's plan (its stop flag)
+        self.lock = threading.Lock()   # held by the stepping thread while it hands rows over
+        self.abandoned = False
+        self.in_loop = False       # the stepping thread is inside ftlm_step_block
+
+    def handler(self, signum, frame):
+        if self.pending is None:
+            self.pending = self.deferred[signum][1]
+            self.first_at = _time.monotonic()
+        else:
+            self.again = True
+        if self.plan is not None:
+            self.plan.stop = 1
+
+    def interrupt(self, abandoned=False):
+        error = self.pending()
+        error.abandoned = abandoned
+        return error
 
 
 @contextlib.contextmanager
 def _deferred_interrupts():
+    """An _Interrupts while the run steps (None where signals are not ours to defer)."""
     from ftlm_io.signals import Terminated, raise_terminated
 
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield None
         return
     # only the default handlers are replaced: sweep workers ignore SIGINT, a host program may
     # have its own; SIGTERM is deferred only where ftlm made it an interrupt
@@ -245,24 +273,18 @@ def _deferred_interrupts():
     if signal.getsignal(signal.SIGTERM) is raise_terminated:
         deferred[signal.SIGTERM] = (raise_terminated, Terminated)
     if not deferred:
-        yield
+        yield None
         return
-
-    def handler(signum, frame):
-        if _PENDING[0] is not None:
-            raise deferred[signum][1]()
-        _PENDING[0] = deferred[signum][1]
-
-    _PENDING[0] = None
+    interrupts = _Interrupts(deferred)
     for signum in deferred:
-        signal.signal(signum, handler)
+        signal.signal(signum, interrupts.handler)
     try:
-        yield
-        _check_interrupt()   # a signal during the last block
+        yield interrupts
+        if interrupts.pending is not None:   # a signal during the last block
+            raise interrupts.interrupt()
     finally:
         for signum, (original, _) in deferred.items():
             signal.signal(signum, original)
-        _PENDING[0] = None
 
 
 def _status_error(comp, func, status, t):
@@ -311,6 +333,7 @@ class Simulation:
         self.package = SSPPackage(ssp) if self._own_package else ssp
         self._comps: list[_Comp] = []
         self._runs = 0
+        self._abandoned = False   # a run was given up with its stepping thread inside an FMU
         self.last_partial = None   # where the last failed run kept its rows (None: nowhere)
         try:
             self._setup(signals)
@@ -576,6 +599,9 @@ class Simulation:
         values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
 
         wall0 = _time.perf_counter()
+        if self._abandoned:
+            raise FtlmError("an earlier run of this Simulation was abandoned while an FMU was inside a call "
+                            "(interrupted): its FMUs cannot be used again (open a new Simulation)")
         fatal = [c.name for c in self._comps if c.failed >= 4]
         if fatal:
             raise FtlmError(f"component {', '.join(fatal)}: returned fatal in an earlier run; "
@@ -614,8 +640,8 @@ class Simulation:
         show = progress and sys.stderr.isatty()
         ok = False
         try:
-            with _deferred_interrupts():
-                self._step(t0, t_end, h, n_steps, writer, show, coupling == JACOBI)
+            with _deferred_interrupts() as interrupts:
+                self._step(t0, t_end, h, n_steps, writer, show, coupling == JACOBI, interrupts)
             ok = True
         finally:
             if show:
@@ -627,7 +653,7 @@ class Simulation:
                 kept = writer.path
                 self.last_partial = kept if kept is not None and kept != getattr(writer, "final", None) else None
             for c in self._comps:
-                if c.failed:   # after fmi2Error / fmi2Fatal, fmi2Terminate is not allowed
+                if c.failed or self._abandoned:   # after fmi2Error / fmi2Fatal, fmi2Terminate is not allowed
                     continue
                 try:
                     c.fmu.terminate()
@@ -676,7 +702,7 @@ class Simulation:
             plan.t0_ns, plan.h_ns = ns if ns is not None else (0, 0)
         return plan, comps, table
 
-    def _step(self, t0, t_end, h, n_steps, writer, show, jacobi):
+    def _step(self, t0, t_end, h, n_steps, writer, show, jacobi, interrupts=None):
         """All communication steps, a block of rows at a time, in the compiled loop (stepping.c).
 
         Gauss-Seidel (default): at each t_k, every component in evaluation order gets the inputs
@@ -693,33 +719,97 @@ class Simulation:
         outputs read after the step to t_k and the inputs of the step from t_k. Times on libcosim's
         integer-nanosecond clock where h and t0 are whole nanoseconds.
 
-        A call returning worse than fmi2Warning ends the run: the rows up to it are kept (a failed
-        fmi2DoStep from t_k after row k; a failed get/set at t_k before it), and the error names
-        the component, the function, the status, t and the FMU's last logged error.
+        A call returning anything but OK or warning ends the run: the rows up to it are kept (a
+        failed fmi2DoStep from t_k after row k; a failed get/set at t_k before it), and the error
+        names the component, the function, the status, t and the FMU's last logged error.
+
+        With ``interrupts`` (signals deferred, see _Interrupts) the loop runs on a thread of its
+        own, watched by this one.
         """
-        from .stepping import BLOCK_FULL, CALL_NAMES, FAILED, library
+        from .stepping import library
 
         lib = library()
         plan, comps, table = self._plan(t0, t_end, h, n_steps, jacobi)
-        state = ctypes.c_int()
         progress = _Progress(t0, t_end) if show else None
+        if interrupts is None:   # signals are not ours (not the main thread, a host's handler)
+            self._step_blocks(lib, plan, comps, writer, progress, None)
+            return
+        interrupts.plan = plan
+        if interrupts.pending is not None:   # a signal before the loop started
+            plan.stop = 1
+        outcome = []
+
+        def stepping():
+            try:
+                self._step_blocks(lib, plan, comps, writer, progress, interrupts)
+            except BaseException as error:   # handed to the main thread, which raises it
+                outcome.append(error)
+
+        thread = threading.Thread(target=stepping, name="ftlm-stepping", daemon=True)
+        thread.start()
         while True:
-            rows, room, stride = writer.room()
+            thread.join(_POLL_SECONDS)
+            if not thread.is_alive():
+                break
+            if interrupts.pending is not None and (
+                    interrupts.again or _time.monotonic() - interrupts.first_at > GRACE_SECONDS):
+                self._abandon(plan, writer, interrupts)
+                raise interrupts.interrupt(abandoned=True)
+        if outcome:
+            raise outcome[0]
+
+    def _step_blocks(self, lib, plan, comps, writer, progress, interrupts):
+        """ftlm_step_block until the run ends; on the stepping thread when ``interrupts``."""
+        from .stepping import BLOCK_FULL, CALL_NAMES, FAILED, STOPPED
+
+        lock = interrupts.lock if interrupts is not None else contextlib.nullcontext()
+        state = ctypes.c_int()
+        while True:
+            with lock:
+                if interrupts is not None and interrupts.abandoned:
+                    return
+                rows, room, stride = writer.room()
+                if interrupts is not None:
+                    plan.recorded = 0   # not the last call's count, should the run be abandoned now
+                    interrupts.in_loop = True
             n = lib.ftlm_step_block(ctypes.byref(plan), rows, room, stride, ctypes.byref(state))
-            writer.advance(n)
+            with lock:
+                if interrupts is not None:
+                    if interrupts.abandoned:   # the main thread kept the rows and ended the run
+                        return
+                    interrupts.in_loop = False
+                writer.advance(n)
             if state.value == FAILED:
                 c = comps[plan.fail_component]
                 if plan.terminated:
                     c.log.errors.append(f"the FMU requested terminateSimulation at t = {plan.terminate_time!r}")
                 raise _status_error(c, CALL_NAMES[plan.fail_call], plan.fail_status, plan.fail_time)
+            if state.value == STOPPED:   # a safe point: between FMI calls, every row handed over
+                raise interrupts.interrupt()
             if state.value != BLOCK_FULL:
                 return
-            _check_interrupt()   # a safe point: between FMI calls, the block just handed to the writer
             if progress is not None:
                 progress.show(plan.t)
 
+    def _abandon(self, plan, writer, interrupts):
+        """End a run whose stepping thread does not come back from an FMU: keep the rows it
+        recorded, and never call an FMI function of this Simulation again (the thread may be
+        inside any of them)."""
+        self._abandoned = True
+        got = interrupts.lock.acquire(timeout=GRACE_SECONDS)   # the thread may be handing rows over
+        try:
+            interrupts.abandoned = True
+            if got and interrupts.in_loop:
+                writer.advance(plan.recorded)   # complete rows of the call that does not return
+        finally:
+            if got:
+                interrupts.lock.release()
+
     def close(self):
+        abandoned = getattr(self, "_abandoned", False)
         for c in getattr(self, "_comps", []):
+            if abandoned:   # a thread may still be inside the FMU: no call, and its log callback stays
+                continue
             if c.failed < 4:   # after fmi2Fatal no FMI function may be called, not even this one
                 try:
                     c.fmu.freeInstance()  # fmpy also unloads the library here: once is all

@@ -4,7 +4,8 @@
  *
  * Python builds the plan (ftlm_cosim.stepping: components in evaluation order, value references,
  * where each input comes from) and does everything else: setup, parameters, initialization, the
- * writers, the progress line, Ctrl-C between blocks, the error messages, terminate and free.
+ * writers, the progress line, Ctrl-C and SIGTERM (a flag this loop reads), the error messages,
+ * terminate and free.
  * This file only makes the per-step calls, in the order and with the values the Python loops made
  * (docs/ssp.md), records each row (the state vector X = [time, Y, U]) into the writer's block,
  * and stops at a full block, at the end, or at the first call returning anything but OK or a
@@ -53,7 +54,7 @@ enum { CALL_GET_REAL = 0, CALL_SET_REAL = 1, CALL_DO_STEP = 2 };
 /* fmi2OK / fmi3OK (0) and fmi2Warning / fmi3Warning (1) let the run go on; every other int fails
    it, also one no enum defines (a negative value is not "better than a warning") */
 static inline int status_fails(int s) { return s != 0 && s != 1; }
-enum { BLOCK_FULL = 0, FINISHED = 1, FAILED = 2 };
+enum { BLOCK_FULL = 0, FINISHED = 1, FAILED = 2, STOPPED = 3 };
 
 /* one run; the layout is ftlm_cosim.stepping.Plan's */
 typedef struct {
@@ -77,6 +78,12 @@ typedef struct {
     int64_t fail_component;
     int fail_call, fail_status, terminated;
     double fail_time, terminate_time;
+    /* Ctrl-C / SIGTERM: the master runs this loop on a thread of its own and sets stop from the
+       main thread; the loop looks at it before each step (between FMI calls) and returns STOPPED.
+       recorded: the rows of the current call so far, stored after each row is complete, so the
+       main thread can keep them when an FMU never returns from a call (ftlm_cosim.master) */
+    int stop;
+    int64_t recorded;
 } ftlm_plan;
 
 static int get_outputs(ftlm_component *c, double *Y) {
@@ -176,17 +183,23 @@ static void record(ftlm_plan *p, double *row) {
 }
 
 /* Up to max_rows communication points, each recorded into rows (row stride `stride` doubles).
- * Returns the rows recorded; *state = BLOCK_FULL (call again), FINISHED or FAILED (see the plan). */
+ * Returns the rows recorded; *state = BLOCK_FULL (call again), FINISHED, FAILED (see the plan) or
+ * STOPPED (p->stop was set: call again to go on). */
 int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t stride, int *state) {
     double *Y = p->X + 1, *U = p->X + 1 + p->ny;
     int64_t n = 0;
     *state = FAILED;
+    __atomic_store_n(&p->recorded, 0, __ATOMIC_RELEASE);
     /* Jacobi: the outputs after initialization (libcosim: start_simulation) */
     if (p->jacobi && !p->started && get_all_outputs(p, Y, n) == FAILED)
         return n;
     p->started = 1;
     while (n < max_rows) {
         if (p->step_pending) {
+            if (__atomic_load_n(&p->stop, __ATOMIC_ACQUIRE)) {
+                *state = STOPPED;
+                return n;
+            }
             if (step_all(p, n) == FAILED)
                 return n;
             /* Jacobi: every FMU stepped, read all outputs at the new time */
@@ -222,6 +235,7 @@ int64_t ftlm_step_block(ftlm_plan *p, double *rows, int64_t max_rows, int64_t st
         }
         record(p, rows + n * stride);
         n += 1;
+        __atomic_store_n(&p->recorded, n, __ATOMIC_RELEASE);   /* the row above is complete */
         if (p->k == p->n_steps) {
             *state = FINISHED;
             return n;

@@ -4,8 +4,9 @@ The master (ftlm_cosim.master) builds a :class:`Plan` per run: per component, in
 order, the raw FMI functions, the instance, the value references, where each input comes from
 in the state vector X = [time, Y (outputs), U (inputs)] and its factor and offset. Then
 ``ftlm_step_block`` makes the FMI calls of up to one block of communication steps and records
-each row straight into the writer's block; Python flushes the block, shows the progress, looks
-at Ctrl-C / SIGTERM between blocks, and turns a failed call into the master's error message.
+each row straight into the writer's block; Python flushes the block, shows the progress, and turns
+a failed call into the master's error message. Ctrl-C / SIGTERM set ``Plan.stop``, which the loop
+reads before each step (the master runs it on a thread of its own, ftlm_cosim.master).
 
 The library is a plain C shared library built by ``pip install`` (setup.py, as the extension
 ``ftlm_cosim._stepping``; it has no Python module init and is never imported): ctypes releases
@@ -19,11 +20,11 @@ import importlib.util
 
 from ftlm_io.errors import FtlmError
 
-__all__ = ["Component", "Plan", "library", "address", "BLOCK_FULL", "FINISHED", "FAILED", "CALL_NAMES",
+__all__ = ["Component", "Plan", "library", "address", "BLOCK_FULL", "FINISHED", "FAILED", "STOPPED", "CALL_NAMES",
            "FMI2_GET_REAL", "FMI2_SET_REAL", "FMI2_DO_STEP", "FMI3_GET_FLOAT64", "FMI3_SET_FLOAT64", "FMI3_DO_STEP"]
 
 LIBRARY_MODULE = "ftlm_cosim._stepping"
-BLOCK_FULL, FINISHED, FAILED = 0, 1, 2
+BLOCK_FULL, FINISHED, FAILED, STOPPED = 0, 1, 2, 3
 CALL_NAMES = ("fmi2GetReal", "fmi2SetReal", "fmi2DoStep")   # the C file's CALL_*, by FMI 2.0 name
 
 # the FMI functions the loop calls, as ctypes prototypes: a function pointer of one of these types
@@ -61,7 +62,7 @@ class Plan(ctypes.Structure):
                 ("k", ctypes.c_int64), ("t", ctypes.c_double), ("step_pending", ctypes.c_int),
                 ("started", ctypes.c_int), ("fail_component", ctypes.c_int64), ("fail_call", ctypes.c_int),
                 ("fail_status", ctypes.c_int), ("terminated", ctypes.c_int), ("fail_time", ctypes.c_double),
-                ("terminate_time", ctypes.c_double)]
+                ("terminate_time", ctypes.c_double), ("stop", ctypes.c_int), ("recorded", ctypes.c_int64)]
 
 
 def address(function) -> int:
