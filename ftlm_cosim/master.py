@@ -292,11 +292,13 @@ def _status_error(comp, func, status, t):
 
     # remembered for the clean-up: after fmi2Error the FMU may only be reset or freed,
     # after fmi2Fatal not called at all (FMI 2.0, section 2.1.3; the same in FMI 3.0)
-    if status >= 3 and status > comp.failed:
-        comp.failed = status
     version = getattr(comp, "fmi_version", 2)
     func = call_name(version, func)
     label = _status_label(status, version)
+    # an illegal status is treated as fmi2Error: the FMU is broken, only reset or free it
+    worst = 3 if label.startswith("illegal") else status
+    if worst >= 3 and worst > comp.failed:
+        comp.failed = worst
     reason = comp.log.take_error()
     error = FtlmError(f"component {comp.name}: {func} returned {label} at t = {t:.9g} s"
                       + (f": {reason}" if reason else ""))
@@ -670,12 +672,16 @@ class Simulation:
         from .fmi_binding import call_name
 
         try:
-            call()
+            result = call()
         except Exception as e:
             status = getattr(e, "status", None)
             if isinstance(status, int):
                 raise _status_error(c, fn, status, t) from None
             raise FtlmError(f"component {c.name}: {call_name(c.fmi_version, fn)} failed at t = {t:.9g} s: {e}") from None
+        # fmpy raises only for a status above warning: a negative one comes back as the result
+        # (fmpy's FMI 2.0 wrappers return the status; its FMI 3.0 ones return None)
+        if isinstance(result, int) and not isinstance(result, bool) and result not in (0, 1):
+            raise _status_error(c, fn, result, t)
 
     def _plan(self, t0, t_end, h, n_steps, jacobi):
         """The run as stepping.c's plan (ftlm_cosim.stepping): the components in evaluation order."""

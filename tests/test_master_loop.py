@@ -61,6 +61,18 @@ def test_status_outside_the_fmi2_range_is_an_error(tmp_path, test_fmus, status, 
     assert 25 <= len(rows) <= 31   # the rows before the failing call, not all 101
 
 
+@pytest.mark.parametrize("method, function", [("exitInitializationMode", "fmi2ExitInitializationMode"),
+                                              ("enterInitializationMode", "fmi2EnterInitializationMode")])
+def test_illegal_status_of_an_initialization_call_is_an_error(tmp_path, test_fmus, method, function):
+    """fmpy raises only for a status above warning; a negative one it returns is an error too."""
+    with Simulation(chain(tmp_path, test_fmus)) as sim:
+        comp = sim._by_name["gain"]
+        setattr(comp.fmu, method, lambda: -3)
+        with pytest.raises(FtlmError, match=f"component gain: {function} returned illegal status -3 at t = 0 s"):
+            sim.run(stop_time=0.1, step_size=0.01)
+        assert comp.failed == 3   # treated as fmi2Error: the next run resets it first
+
+
 def test_fmi3_status_range_is_0_to_4(tmp_path):
     """fmi3Status ends at fmi3Fatal (4): 5, which is fmi2Pending in FMI 2.0, is illegal there."""
     from ftlm_cosim.master import _status_label
