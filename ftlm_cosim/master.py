@@ -28,7 +28,6 @@ ftlm_cosim.stepping), a block of rows per call; everything else is here.
 
 from __future__ import annotations
 
-import collections
 import contextlib
 import ctypes
 import math
@@ -44,6 +43,7 @@ import numpy as np
 from ftlm_io.errors import FtlmError
 from ssp.package import SSPPackage
 from .fmi_binding import raw_fmi_function
+from .result_writers import MemoryWriter, RowLayout, result_writer
 
 __all__ = ["Simulation", "SimulationResult", "simulate", "parse_override", "experiment", "raw_fmi_function",
            "DEFAULT_STEP_SIZE", "COUPLINGS", "GAUSS_SEIDEL", "JACOBI"]
@@ -54,7 +54,13 @@ JACOBI = "jacobi"               # outputs exchanged after the step, as libcosim 
 COUPLINGS = (GAUSS_SEIDEL, JACOBI)
 FLUSH_ROWS = 1000
 MAX_STEPS = 10 ** 10   # communication steps per run (at ~10 us per step: more than a day)
-_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
+_STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]   # fmi2Status; fmi3Status ends at fatal
+
+
+def _status_label(status: int, fmi_version: int = 2) -> str:
+    """The name of an FMI status, or "illegal status N" for a value the version's enum lacks."""
+    defined = len(_STATUS) if fmi_version == 2 else len(_STATUS) - 1
+    return _STATUS[status] if 0 <= status < defined else f"illegal status {status}"
 
 
 @dataclass
@@ -158,6 +164,7 @@ class _Log:
         from .fmu_log import callbacks
 
         self.name = name
+        self.fmi_version = fmi_version
         self.errors: list[str] = []
         self.callbacks, self.key = callbacks(self._receive) if fmi_version == 2 else (None, None)
 
@@ -166,10 +173,10 @@ class _Log:
         self._receive(status, message.decode("utf-8", "replace") if message else "")
 
     def _receive(self, status, text):
-        if status >= 3:
+        label = _status_label(status, self.fmi_version)
+        if status >= 3 or label.startswith("illegal"):
             self.errors.append(text)
-        if status >= 1:
-            label = _STATUS[status] if status < len(_STATUS) else status
+        if status != 0:
             sys.stderr.write(f"ftlm: {self.name}: [{label}] {text}\n")
 
     def take_error(self) -> str:
@@ -208,27 +215,55 @@ def _safe_folder_name(name: str) -> str:
 
 # Ctrl-C (and, under the ftlm command, SIGTERM) during a run. A Python FMU (pythonfmu) runs
 # its code in our interpreter, so a KeyboardInterrupt raised at an arbitrary point lands inside
-# an FMU's doStep/setReal/getReal half the time: pythonfmu turns it into fmi2Fatal and the run
-# ends as an FMU failure, or the process aborts. So the first signal only records itself; the
-# writers check after each block of rows (a safe point between FMI calls, outside the hot loop)
-# and raise there, with every row so far flushed: KeyboardInterrupt for SIGINT, Terminated
-# (a KeyboardInterrupt, ftlm_io.signals) for SIGTERM. A second signal interrupts at once.
-_PENDING: list = [None]   # the exception to raise at the next safe point
+# an FMU's doStep/setReal/getReal half the time: pythonfmu turns it into fmi2Fatal; and a native
+# FMU inside a long doStep never returns to Python at all. So the compiled loop runs on a thread
+# of its own and the main thread, which receives the signals, only watches it (_Interrupts):
+# the first signal sets the loop's stop flag, which it reads before each step (a safe point
+# between FMI calls: the rows so far are flushed, KeyboardInterrupt for SIGINT, Terminated,
+# a KeyboardInterrupt too, for SIGTERM, ftlm_io.signals). If the loop has not stopped within
+# GRACE_SECONDS (an FMU hangs in a call), or at a second signal, the run is abandoned: the rows
+# recorded so far are kept as the partial result, no FMI function is called again, and the
+# interrupt raised carries ``abandoned = True`` (the ftlm command then exits with os._exit,
+# because the thread inside the FMU can never be joined).
+GRACE_SECONDS = 0.5
+_POLL_SECONDS = 0.05
 
 
-def _check_interrupt():
-    pending = _PENDING[0]
-    if pending is not None:
-        _PENDING[0] = None
-        raise pending()
+class _Interrupts:
+    """The signals of one run and the run's stepping thread (see above)."""
+
+    def __init__(self, deferred):
+        self.deferred = deferred   # signal number -> (the handler it had, the exception it means)
+        self.pending = None        # the exception class of the first signal
+        self.first_at = None
+        self.again = False         # a second signal: abandon at once
+        self.plan = None           # the running loop's plan (its stop flag)
+        self.lock = threading.Lock()   # held by the stepping thread while it hands rows over
+        self.abandoned = False
+        self.in_loop = False       # the stepping thread is inside ftlm_step_block
+
+    def handler(self, signum, frame):
+        if self.pending is None:
+            self.pending = self.deferred[signum][1]
+            self.first_at = _time.monotonic()
+        else:
+            self.again = True
+        if self.plan is not None:
+            self.plan.stop = 1
+
+    def interrupt(self, abandoned=False):
+        error = self.pending()
+        error.abandoned = abandoned
+        return error
 
 
 @contextlib.contextmanager
 def _deferred_interrupts():
+    """An _Interrupts while the run steps (None where signals are not ours to defer)."""
     from ftlm_io.signals import Terminated, raise_terminated
 
     if threading.current_thread() is not threading.main_thread():
-        yield
+        yield None
         return
     # only the default handlers are replaced: sweep workers ignore SIGINT, a host program may
     # have its own; SIGTERM is deferred only where ftlm made it an interrupt
@@ -238,24 +273,18 @@ def _deferred_interrupts():
     if signal.getsignal(signal.SIGTERM) is raise_terminated:
         deferred[signal.SIGTERM] = (raise_terminated, Terminated)
     if not deferred:
-        yield
+        yield None
         return
-
-    def handler(signum, frame):
-        if _PENDING[0] is not None:
-            raise deferred[signum][1]()
-        _PENDING[0] = deferred[signum][1]
-
-    _PENDING[0] = None
+    interrupts = _Interrupts(deferred)
     for signum in deferred:
-        signal.signal(signum, handler)
+        signal.signal(signum, interrupts.handler)
     try:
-        yield
-        _check_interrupt()   # a signal during the last block
+        yield interrupts
+        if interrupts.pending is not None:   # a signal during the last block
+            raise interrupts.interrupt()
     finally:
         for signum, (original, _) in deferred.items():
             signal.signal(signum, original)
-        _PENDING[0] = None
 
 
 def _status_error(comp, func, status, t):
@@ -263,10 +292,13 @@ def _status_error(comp, func, status, t):
 
     # remembered for the clean-up: after fmi2Error the FMU may only be reset or freed,
     # after fmi2Fatal not called at all (FMI 2.0, section 2.1.3; the same in FMI 3.0)
-    if status >= 3 and status > comp.failed:
-        comp.failed = status
-    func = call_name(getattr(comp, "fmi_version", 2), func)
-    label = _STATUS[status] if 0 <= status < len(_STATUS) else f"illegal status {status}"
+    version = getattr(comp, "fmi_version", 2)
+    func = call_name(version, func)
+    label = _status_label(status, version)
+    # an illegal status is treated as fmi2Error: the FMU is broken, only reset or free it
+    worst = 3 if label.startswith("illegal") else status
+    if worst >= 3 and worst > comp.failed:
+        comp.failed = worst
     reason = comp.log.take_error()
     error = FtlmError(f"component {comp.name}: {func} returned {label} at t = {t:.9g} s"
                       + (f": {reason}" if reason else ""))
@@ -303,6 +335,7 @@ class Simulation:
         self.package = SSPPackage(ssp) if self._own_package else ssp
         self._comps: list[_Comp] = []
         self._runs = 0
+        self._abandoned = False   # a run was given up with its stepping thread inside an FMU
         self.last_partial = None   # where the last failed run kept its rows (None: nowhere)
         try:
             self._setup(signals)
@@ -562,9 +595,15 @@ class Simulation:
         if coupling not in COUPLINGS:
             raise FtlmError(f"coupling {coupling!r}: expected one of {', '.join(COUPLINGS)}")
         t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size)
+        ns = nanosecond_clock(t0, h, t_end) if coupling == JACOBI else None
+        if ns is not None:   # counted on the clock the loop will use
+            n_steps = step_count(t0, t_end, h, lambda k: (ns[0] + k * ns[1]) / 1e9)
         values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
 
         wall0 = _time.perf_counter()
+        if self._abandoned:
+            raise FtlmError("an earlier run of this Simulation was abandoned while an FMU was inside a call "
+                            "(interrupted): its FMUs cannot be used again (open a new Simulation)")
         fatal = [c.name for c in self._comps if c.failed >= 4]
         if fatal:
             raise FtlmError(f"component {', '.join(fatal)}: returned fatal in an earlier run; "
@@ -597,14 +636,14 @@ class Simulation:
             if reason:
                 raise FtlmError(f"component {c.name}: initialization failed: {reason}")
 
-        layout = _RowLayout(self._nx, self._constants, self._col_index, max(1, int(flush_rows)))
-        writer = (_result_writer(output, self.columns, layout, inputs=[pkg.path]) if output is not None
-                  else _MemoryWriter(self.columns, layout))
+        layout = RowLayout(self._nx, self._constants, self._col_index, max(1, int(flush_rows)))
+        writer = (result_writer(output, self.columns, layout, inputs=[pkg.path]) if output is not None
+                  else MemoryWriter(self.columns, layout))
         show = progress and sys.stderr.isatty()
         ok = False
         try:
-            with _deferred_interrupts():
-                self._step(t0, t_end, h, n_steps, writer, show, coupling == JACOBI)
+            with _deferred_interrupts() as interrupts:
+                self._step(t0, t_end, h, n_steps, writer, show, coupling == JACOBI, interrupts)
             ok = True
         finally:
             if show:
@@ -616,7 +655,7 @@ class Simulation:
                 kept = writer.path
                 self.last_partial = kept if kept is not None and kept != getattr(writer, "final", None) else None
             for c in self._comps:
-                if c.failed:   # after fmi2Error / fmi2Fatal, fmi2Terminate is not allowed
+                if c.failed or self._abandoned:   # after fmi2Error / fmi2Fatal, fmi2Terminate is not allowed
                     continue
                 try:
                     c.fmu.terminate()
@@ -626,19 +665,23 @@ class Simulation:
             output=writer.path, columns=list(self.columns), start_time=t0, stop_time=t_end, step_size=h,
             steps=n_steps, rows=writer.rows, wall_time=_time.perf_counter() - wall0,
             parameters={f"{a}.{b}": v for (a, b), v in values.items()},
-            data=writer.data() if isinstance(writer, _MemoryWriter) else None, coupling=coupling)
+            data=writer.data() if isinstance(writer, MemoryWriter) else None, coupling=coupling)
 
     @staticmethod
     def _check(c, fn, call, t):
         from .fmi_binding import call_name
 
         try:
-            call()
+            result = call()
         except Exception as e:
             status = getattr(e, "status", None)
             if isinstance(status, int):
                 raise _status_error(c, fn, status, t) from None
             raise FtlmError(f"component {c.name}: {call_name(c.fmi_version, fn)} failed at t = {t:.9g} s: {e}") from None
+        # fmpy raises only for a status above warning: a negative one comes back as the result
+        # (fmpy's FMI 2.0 wrappers return the status; its FMI 3.0 ones return None)
+        if isinstance(result, int) and not isinstance(result, bool) and result not in (0, 1):
+            raise _status_error(c, fn, result, t)
 
     def _plan(self, t0, t_end, h, n_steps, jacobi):
         """The run as stepping.c's plan (ftlm_cosim.stepping): the components in evaluation order."""
@@ -660,13 +703,12 @@ class Simulation:
         if jacobi:
             # libcosim's clock: integer nanoseconds, t_k = (t0 + k h in ns) / 1e9 as a double, so the
             # times and step sizes handed to the FMUs are libcosim's to the bit (time.hpp)
-            h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
-            plan.nanoseconds = int(h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0
-                                   and abs(t0_ns) + n_steps * h_ns < 2 ** 53)
-            plan.h_ns, plan.t0_ns = (h_ns, t0_ns) if plan.nanoseconds else (0, 0)
+            ns = nanosecond_clock(t0, h, t_end)
+            plan.nanoseconds = int(ns is not None)
+            plan.t0_ns, plan.h_ns = ns if ns is not None else (0, 0)
         return plan, comps, table
 
-    def _step(self, t0, t_end, h, n_steps, writer, show, jacobi):
+    def _step(self, t0, t_end, h, n_steps, writer, show, jacobi, interrupts=None):
         """All communication steps, a block of rows at a time, in the compiled loop (stepping.c).
 
         Gauss-Seidel (default): at each t_k, every component in evaluation order gets the inputs
@@ -683,33 +725,97 @@ class Simulation:
         outputs read after the step to t_k and the inputs of the step from t_k. Times on libcosim's
         integer-nanosecond clock where h and t0 are whole nanoseconds.
 
-        A call returning worse than fmi2Warning ends the run: the rows up to it are kept (a failed
-        fmi2DoStep from t_k after row k; a failed get/set at t_k before it), and the error names
-        the component, the function, the status, t and the FMU's last logged error.
+        A call returning anything but OK or warning ends the run: the rows up to it are kept (a
+        failed fmi2DoStep from t_k after row k; a failed get/set at t_k before it), and the error
+        names the component, the function, the status, t and the FMU's last logged error.
+
+        With ``interrupts`` (signals deferred, see _Interrupts) the loop runs on a thread of its
+        own, watched by this one.
         """
-        from .stepping import BLOCK_FULL, CALL_NAMES, FAILED, library
+        from .stepping import library
 
         lib = library()
         plan, comps, table = self._plan(t0, t_end, h, n_steps, jacobi)
-        state = ctypes.c_int()
         progress = _Progress(t0, t_end) if show else None
+        if interrupts is None:   # signals are not ours (not the main thread, a host's handler)
+            self._step_blocks(lib, plan, comps, writer, progress, None)
+            return
+        interrupts.plan = plan
+        if interrupts.pending is not None:   # a signal before the loop started
+            plan.stop = 1
+        outcome = []
+
+        def stepping():
+            try:
+                self._step_blocks(lib, plan, comps, writer, progress, interrupts)
+            except BaseException as error:   # handed to the main thread, which raises it
+                outcome.append(error)
+
+        thread = threading.Thread(target=stepping, name="ftlm-stepping", daemon=True)
+        thread.start()
         while True:
-            rows, room, stride = writer.room()
+            thread.join(_POLL_SECONDS)
+            if not thread.is_alive():
+                break
+            if interrupts.pending is not None and (
+                    interrupts.again or _time.monotonic() - interrupts.first_at > GRACE_SECONDS):
+                self._abandon(plan, writer, interrupts)
+                raise interrupts.interrupt(abandoned=True)
+        if outcome:
+            raise outcome[0]
+
+    def _step_blocks(self, lib, plan, comps, writer, progress, interrupts):
+        """ftlm_step_block until the run ends; on the stepping thread when ``interrupts``."""
+        from .stepping import BLOCK_FULL, CALL_NAMES, FAILED, STOPPED
+
+        lock = interrupts.lock if interrupts is not None else contextlib.nullcontext()
+        state = ctypes.c_int()
+        while True:
+            with lock:
+                if interrupts is not None and interrupts.abandoned:
+                    return
+                rows, room, stride = writer.room()
+                if interrupts is not None:
+                    plan.recorded = 0   # not the last call's count, should the run be abandoned now
+                    interrupts.in_loop = True
             n = lib.ftlm_step_block(ctypes.byref(plan), rows, room, stride, ctypes.byref(state))
-            writer.advance(n)
+            with lock:
+                if interrupts is not None:
+                    if interrupts.abandoned:   # the main thread kept the rows and ended the run
+                        return
+                    interrupts.in_loop = False
+                writer.advance(n)
             if state.value == FAILED:
                 c = comps[plan.fail_component]
                 if plan.terminated:
                     c.log.errors.append(f"the FMU requested terminateSimulation at t = {plan.terminate_time!r}")
                 raise _status_error(c, CALL_NAMES[plan.fail_call], plan.fail_status, plan.fail_time)
+            if state.value == STOPPED:   # a safe point: between FMI calls, every row handed over
+                raise interrupts.interrupt()
             if state.value != BLOCK_FULL:
                 return
-            _check_interrupt()   # a safe point: between FMI calls, the block just handed to the writer
             if progress is not None:
                 progress.show(plan.t)
 
+    def _abandon(self, plan, writer, interrupts):
+        """End a run whose stepping thread does not come back from an FMU: keep the rows it
+        recorded, and never call an FMI function of this Simulation again (the thread may be
+        inside any of them)."""
+        self._abandoned = True
+        got = interrupts.lock.acquire(timeout=GRACE_SECONDS)   # the thread may be handing rows over
+        try:
+            interrupts.abandoned = True
+            if got and interrupts.in_loop:
+                writer.advance(plan.recorded)   # complete rows of the call that does not return
+        finally:
+            if got:
+                interrupts.lock.release()
+
     def close(self):
+        abandoned = getattr(self, "_abandoned", False)
         for c in getattr(self, "_comps", []):
+            if abandoned:   # a thread may still be inside the FMU: no call, and its log callback stays
+                continue
             if c.failed < 4:   # after fmi2Fatal no FMI function may be called, not even this one
                 try:
                     c.fmu.freeInstance()  # fmpy also unloads the library here: once is all
@@ -730,7 +836,8 @@ class Simulation:
 def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[float, float, float, int]:
     """(t0, t_end, h, number of steps), every value checked before use: finite, in order,
     and a step count that is a finite number no larger than MAX_STEPS (--stop-time 1e308,
-    --step-size 5e-324 or a start time of -1e308 would overflow it)."""
+    --step-size 5e-324 or a start time of -1e308 would overflow it), with steps the clock can
+    resolve (:func:`step_count`)."""
     def number(value, what):
         try:
             x = float(value)
@@ -759,7 +866,54 @@ def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[fl
     if not math.isfinite(span) or not math.isfinite(steps) or steps > MAX_STEPS:   # e.g. --step-size 1e-300
         raise FtlmError(f"step size {h!r} s over {span:g} s is {steps:.3g} steps, "
                         f"more than {MAX_STEPS:.0e}: choose a larger step size or a shorter run")
-    return t0, t_end, h, max(1, math.ceil(steps - 1e-9))
+    spacing = math.ulp(max(abs(t0), abs(t_end)))
+    if h < CLOCK_RESOLUTION_ULPS * spacing:
+        raise FtlmError(f"step size {h!r} s is below the resolution of the clock between {t0!r} and {t_end!r} s: "
+                        f"doubles there are {spacing:.3g} s apart and a step must be at least "
+                        f"{CLOCK_RESOLUTION_ULPS} times that ({CLOCK_RESOLUTION_ULPS * spacing:.3g} s) for "
+                        "t0 + k h to advance evenly; choose a larger step size or a start time nearer 0")
+    return t0, t_end, h, step_count(t0, t_end, h)
+
+
+# a step must span this many doubles at the run's largest time (else t0 + k h advances unevenly)
+CLOCK_RESOLUTION_ULPS = 64
+
+
+def plain_clock(t0, h):
+    """The master's clock: t_k = t0 + k h, computed (one multiplication, one addition), not accumulated."""
+    return lambda k: t0 + k * h
+
+
+def nanosecond_clock(t0, h, t_end):
+    """libcosim's clock (Jacobi coupling) as (t0_ns, h_ns): t_k = (t0_ns + k h_ns) / 1e9, or None
+    when t0 and h are not whole nanoseconds or the times up to t_end (and two steps beyond) in ns
+    are not exact in a double (docs/ssp.md)."""
+    h_ns, t0_ns = round(h * 1e9), round(t0 * 1e9)
+    if (h_ns > 0 and h_ns / 1e9 == h and t0_ns / 1e9 == t0
+            and abs(t0_ns) + ((t_end - t0) / h + 2) * h_ns < 2 ** 53):
+        return t0_ns, h_ns
+    return None
+
+
+def step_count(t0, t_end, h, clock=None) -> int:
+    """The number of communication steps from t0 to t_end on ``clock`` (k -> t_k; default
+    :func:`plain_clock`): the smallest n >= 1 whose t_n reaches t_end within rounding,
+    ``t_n >= t_end - tolerance`` with tolerance = 4 doubles at the run's largest time + 1e-9 h.
+
+    The last step ends exactly at t_end (from t_n-1, which is below t_end by more than the
+    tolerance): it is never of size 0 or a rounding residue, and a stop time that is not a
+    multiple of h gets one shorter last step. Counted on the times the loop computes, not on
+    (t_end - t0) / h, whose rounding at a large t0 (1000.03691 - 1000 = 0.0369100000000344)
+    would add a step of size 0."""
+    time_at = plain_clock(t0, h) if clock is None else clock
+    tolerance = 4 * math.ulp(max(abs(t0), abs(t_end))) + h * 1e-9
+    reached = t_end - tolerance
+    n = max(1, math.ceil((t_end - t0) / h - 1e-9))   # within a step or two of the answer
+    while n > 1 and time_at(n - 1) >= reached:
+        n -= 1
+    while time_at(n) < reached:
+        n += 1
+    return n
 
 
 def _convert_override(var, value, name):
@@ -771,286 +925,6 @@ def _convert_override(var, value, name):
     if isinstance(value, str):
         value = parse_value(var, value, where)
     return fit_value(var, value, where)
-
-
-class _RowLayout:
-    """How a recorded row maps to output columns.
-
-    A recorded row is the master's state vector X (time, outputs, inputs) followed by
-    the constant columns; output column j is recorded column ``col_index[j]``.
-    The stepping loop copies X into a block of ``flush_rows`` rows; constants are filled in once.
-    """
-
-    def __init__(self, nx, constants, col_index, flush_rows):
-        self.nx = nx
-        self.constants = constants
-        self.col_index = col_index
-        self.flush_rows = flush_rows
-
-    def new_block(self):
-        """An empty block (C order: the stepping loop writes whole rows), constants filled in."""
-        block = np.empty((self.flush_rows, self.nx + len(self.constants)))
-        block[:, self.nx:] = self.constants
-        return block
-
-    def select(self, block, n):
-        return block[:n].take(self.col_index, axis=1)
-
-    def select_columns(self, block, n):
-        """The output columns of the first ``n`` rows, one contiguous array per column."""
-        return block[:n].T.take(self.col_index, axis=0)
-
-
-class _BlockWriter:
-    """What the writers share: the block of rows the stepping loop records into.
-
-    ``room()``: where the next row goes (its address), how many rows fit before the block is
-    full, the row stride in doubles; ``advance(n)``: n rows were recorded there (a full block
-    goes to the writer's ``_full``)."""
-
-    def _new_block(self):
-        self._block = self._layout.new_block()
-        self._n = 0
-
-    def room(self):
-        block = self._block
-        stride = block.shape[1]
-        return block.ctypes.data + 8 * stride * self._n, len(block) - self._n, stride
-
-    def advance(self, n):
-        self._n += n
-        self.rows += n
-        if self._n == len(self._block):
-            self._full()
-
-
-class _MemoryWriter(_BlockWriter):
-    path = None
-
-    def __init__(self, columns, layout):
-        self.columns = columns
-        self._layout = layout
-        self._blocks = []
-        self._new_block()
-        self.rows = 0
-
-    def _full(self):
-        self._blocks.append(self._layout.select(self._block, self._n))
-        self._n = 0
-
-    def close(self, ok):
-        pass
-
-    def data(self):
-        parts = self._blocks + ([self._layout.select(self._block, self._n)] if self._n else [])
-        return np.concatenate(parts) if parts else np.empty((0, len(self.columns)))
-
-
-def partial_path(output) -> Path:
-    """Where a failed or interrupted run keeps its rows: ``<stem>.partial<suffix>``."""
-    final = Path(output)
-    return final.with_name(f"{final.stem}.partial{final.suffix or '.csv'}")
-
-
-class _CsvWriter(_BlockWriter):
-    """fmpy-compatible CSV ("quoted","names" header, shortest round-trip values), written incrementally.
-
-    Rows go, a block at a time, to an exclusive temporary file beside the output
-    (ftlm_io.atomic.RecordFile: under the output's lock; a failed write, e.g. disk full,
-    is cut back to the last complete row). On success the file is renamed to the
-    output name (atomic); on failure it is renamed to ``<stem>.partial<suffix>`` (if
-    it has at least one row) and the previous output, if any, is left untouched.
-
-    Formatting the floats is the expensive part of recording: a full block is formatted
-    by pyarrow (ftlm_cosim.result_rows) on one helper thread while the loop steps on; the
-    formatted blocks are written here, in order, by the thread that steps (so the file is
-    only ever touched by it). At most ``MAX_PENDING`` blocks wait for formatting (0.5 MB
-    each at 63 columns): a loop faster than the formatter waits for it instead of filling
-    the memory. pyarrow's first cast in a process sets up its kernels (~10 ms): the
-    formatter thread does that first, while the loop fills the queue.
-    """
-
-    MAX_PENDING = 8
-    # one formatter thread: two did not run faster on 2 cores (measured with the compiled loop,
-    # docs/performance.md): the stepping thread and the formatter already fill both
-    FORMATTERS = 1
-
-    def __init__(self, path, columns, layout, inputs=()):
-        from concurrent.futures import ThreadPoolExecutor
-
-        from ftlm_io.atomic import RecordFile
-        from .result_rows import csv_header
-
-        self.final = Path(path)
-        self.partial = partial_path(self.final)
-        self._file = RecordFile(self.final, inputs=inputs, what="result CSV", partial=self.partial)
-        self._layout = layout
-        self._ncol = len(columns)
-        self._new_block()
-        self.rows = 0
-        self.path = None
-        self._pending = collections.deque()   # (future of the block's bytes, its rows)
-        self._broken = False                  # a write failed: the file is closed as it is
-        try:
-            self._file.write(csv_header(columns), records=0)
-        except BaseException:
-            self._file.discard()
-            raise
-        self._formatter = ThreadPoolExecutor(max_workers=self.FORMATTERS, thread_name_prefix="ftlm-csv")
-        from .result_rows import warm_up
-
-        self._formatter.submit(warm_up)
-
-    def _full(self):
-        self._hand_off()
-        self._write_formatted(wait=len(self._pending) > self.MAX_PENDING)
-
-    def _hand_off(self):
-        if self._n:
-            from .result_rows import format_csv_rows
-
-            block, n = self._block, self._n
-            self._new_block()
-            future = self._formatter.submit(lambda: format_csv_rows(self._layout.select_columns(block, n)))
-            self._pending.append((future, n))
-
-    def _write_formatted(self, wait=False, everything=False):
-        """Write the formatted blocks at the head of the queue, in order; ``wait``: at least one."""
-        pending = self._pending
-        while pending and (everything or wait or pending[0][0].done()):
-            future, n = pending.popleft()
-            try:
-                self._file.write(future.result(), records=n)
-            except BaseException:
-                # the file ends with the last complete block (RecordFile cut it back): nothing
-                # after it may be written, or the rows would have a gap
-                self._broken = True
-                pending.clear()
-                raise
-            wait = False
-
-    def _flush(self):
-        if self._broken:
-            return
-        self._hand_off()
-        self._write_formatted(everything=True)
-
-    def close(self, ok):
-        try:
-            self._flush()
-        except BaseException:
-            ok = False
-            self.path = self._file.keep_partial()
-            raise
-        finally:
-            self._formatter.shutdown(wait=True, cancel_futures=True)
-        if ok:
-            self.path = self._file.commit()
-        else:
-            self.path = self._file.keep_partial()
-        self.rows = self._file.records
-
-
-class _RecordSink:
-    """A write-only file object over a RecordFile, for pyarrow's ParquetWriter."""
-
-    closed = False
-
-    def __init__(self, record_file):
-        self._file = record_file
-        self._position = 0
-
-    def write(self, data):
-        data = bytes(data)
-        self._file.write(data, records=0)
-        self._position += len(data)
-        return len(data)
-
-    def tell(self):
-        return self._position
-
-    def flush(self):
-        pass
-
-    def close(self):
-        self.closed = True
-
-
-class _ParquetWriter(_BlockWriter):
-    """The same columns as the CSV (float64, the CSV's names) in a Parquet file (pyarrow).
-
-    Binary doubles: nothing to format, exact by construction, about a third of the CSV's
-    size. Row groups of ``ROW_GROUP_ROWS`` rows, through the same RecordFile as the CSV
-    (temporary file under the output's lock, renamed on success); on failure the Parquet
-    footer is written first, so the partial file holds the rows so far and is readable.
-    """
-
-    ROW_GROUP_ROWS = 65536
-
-    def __init__(self, path, columns, layout, inputs=()):
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        from ftlm_io.atomic import RecordFile
-
-        self.final = Path(path)
-        self.partial = partial_path(self.final)
-        self._file = RecordFile(self.final, inputs=inputs, what="result Parquet file", partial=self.partial)
-        self._layout = layout
-        self._names = list(columns)
-        try:
-            schema = pa.schema([(c, pa.float64()) for c in self._names])
-            self._w = pq.ParquetWriter(_RecordSink(self._file), schema, compression="snappy", use_dictionary=False)
-        except BaseException:
-            self._file.discard()
-            raise
-        self._tables = []
-        self._queued = 0
-        self._new_block()
-        self.rows = 0
-        self.path = None
-
-    def _full(self):
-        self._take_block()
-        if self._queued >= self.ROW_GROUP_ROWS:
-            self._write_group()
-
-    def _take_block(self):
-        if self._n:
-            from .result_rows import arrow_table
-
-            self._tables.append(arrow_table(self._layout.select_columns(self._block, self._n), self._names))
-            self._queued += self._n
-            self._n = 0
-
-    def _write_group(self):
-        import pyarrow as pa
-
-        if self._tables:
-            self._w.write_table(pa.concat_tables(self._tables), row_group_size=max(self._queued, 1))
-            self._file.records += self._queued   # complete rows in the file (its footer comes at close)
-            self._tables, self._queued = [], 0
-
-    def close(self, ok):
-        try:
-            self._take_block()
-            self._write_group()
-            self._w.close()
-        except BaseException:
-            self.path = self._file.keep_partial()
-            raise
-        if ok:
-            self.path = self._file.commit()
-        else:
-            self.path = self._file.keep_partial()
-        self.rows = self._file.records
-
-
-def _result_writer(output, columns, layout, inputs=()):
-    """The writer for ``output``: Parquet for a ``.parquet`` name, else fmpy's CSV."""
-    if Path(output).suffix.lower() == ".parquet":
-        return _ParquetWriter(output, columns, layout, inputs)
-    return _CsvWriter(output, columns, layout, inputs)
 
 
 def simulate(ssp_path, stop_time=None, step_size=None, parameter_set=None, overrides=None, output=None,
