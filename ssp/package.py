@@ -299,8 +299,13 @@ def _convert(vtype: str, literal: str | None, where: str):
 def _parameter_set(root, where: str) -> ParameterSet:
     ps = ParameterSet(name=root.get("name", ""), parameters=[], source=where,
                       units=read_units(root.find("ssv:Units", NS), NS))
+    seen: dict[str, int | None] = {}
     for p in root.findall("ssv:Parameters/ssv:Parameter", NS):
         name = p.get("name")
+        if name in seen:   # which of two values was meant is not ours to guess
+            raise FtlmError(f"{where}: parameter {name} is given twice (lines {seen[name]} and {p.sourceline}): "
+                            "keep one")
+        seen[name] = p.sourceline
         for vtype in _TYPES:
             e = p.find(f"ssv:{vtype}", NS)
             if e is not None:
