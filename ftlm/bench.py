@@ -31,7 +31,7 @@ Wall times cover the whole call a user makes from Python with the modules import
 (opening the SSP and loading the FMUs included); "stepping" is what the tool lets us
 separate (for ``ftlm run``: SimulationResult.wall_time, initialization, the loop and the
 result file). The 1-minute load average is recorded before every measurement: the machine
-may be shared. Targets (issue 17) are checked and listed; nothing here fails on a missed
+may be shared. Targets (``TARGETS``) are checked and listed; nothing here fails on a missed
 target: speed is reported, not asserted.
 """
 
@@ -49,6 +49,8 @@ import time
 from pathlib import Path
 
 from ftlm_io.atomic import write_text
+from ftlm_io.errors import FtlmError
+from ftlm_io.options import add_force_option
 from ftlm_io.version import version
 
 __all__ = ["run_bench", "add_arguments", "run", "main", "TARGETS", "SYSTEMS", "TOOLS"]
@@ -87,8 +89,8 @@ TARGETS = {
     "native_fmpy_over_ftlm_run_memory": "> 1 (the same, ftlm run in memory: fmpy records in memory too)",
     "native_controller_sample_median_us": "<= 10 us (FixedTimeControllerNative: setReal, getReal of the torque, "
                                           "doStep through fmpy)",
-    "pythonfmu_realtime_factor": ">= 10 (issue 8: FTLM.ssp, ftlm run with the CSV, 20 s in <= 2 s wall)",
-    "pythonfmu_fmpy_over_ftlm_run": ">= 2 (issue 8: FTLM.ssp, fmpy simulate_ssp / ftlm run, same span)",
+    "pythonfmu_realtime_factor": ">= 10 (FTLM.ssp, ftlm run with the CSV, 20 s in <= 2 s wall)",
+    "pythonfmu_fmpy_over_ftlm_run": ">= 2 (FTLM.ssp, fmpy simulate_ssp / ftlm run, same span)",
 }
 
 
@@ -137,7 +139,8 @@ def _case_ftlm(spec):
     with Simulation(spec["ssp"]) as sim:
         t1 = time.perf_counter()
         c0 = time.process_time()
-        r = sim.run(stop_time=spec["stop_time"], step_size=spec["step_size"], output=out, progress=False)
+        r = sim.run(stop_time=spec["stop_time"], step_size=spec["step_size"], output=out, progress=False,
+                    force=spec.get("force", False))
         cpu = time.process_time() - c0
         t2 = time.perf_counter()
     wall = time.perf_counter() - t0
@@ -506,19 +509,35 @@ def _cpu_model() -> str:
 # ----------------------------------------------------------------------------- driver
 def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, step_size=1e-3,
               ssp_dir=None, tools=TOOLS, systems=tuple(SYSTEMS), ssp_paths=None, log=None,
-              timeout=900.0) -> dict:
+              timeout=900.0, force=False) -> dict:
     """Run the suite; writes ``bench.json`` and ``bench.md`` into ``out_dir``; returns the result dict.
 
     ``ssp_paths``: {system: path} taking the place of ``<ssp_dir>/<file>`` (e.g. a native
-    system assembled with ``ftlm run --replace``)."""
+    system assembled with ``ftlm run --replace``). The numbers and the targets are checked
+    before anything runs; when every measurement fails, the previous bench.json and bench.md
+    are kept and the failure is one FtlmError."""
+    from ftlm_io.atomic import check_folder, check_target, locked
+    from ftlm_io.options import check_numbers
+
     log = log or (lambda msg: print(msg, file=sys.stderr, flush=True))
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
     if stop_time is None:
         stop_time = 1.0 if quick else 20.0
+    check_numbers(start_time=0.0, stop_time=stop_time, step_size=step_size, repeats=repeats, timeout=timeout,
+                  force=force)
     if quick:
         repeats = min(repeats, 1)
-    repeats = max(1, int(repeats))
+    inputs = [p for p in (ssp_dir, *(ssp_paths or {}).values()) if p is not None]
+    check_folder(out_dir, inputs, "bench results")
+    for name in ("bench.json", "bench.md"):
+        check_target(out_dir / name, inputs, "bench results")
+    with locked(out_dir, "bench results", folder=True):
+        return _run_bench(out_dir, repeats, quick, stop_time, step_size, ssp_dir, tools, systems, ssp_paths, log,
+                          timeout, force)
+
+
+def _run_bench(out_dir, repeats, quick, stop_time, step_size, ssp_dir, tools, systems, ssp_paths, log, timeout,
+               force) -> dict:
     started = time.time()
     result: dict = {
         "ftlm_version": version(),
@@ -555,7 +574,13 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
                 sysres["not_built"] = f"{ssp} not built"
                 log(f"ftlm bench: {SYSTEMS[system][1]}: {ssp} not built, skipped")
                 continue
-            _bench_system(system, ssp, built, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log)
+            _bench_system(system, ssp, built, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log,
+                          force)
+    measured = [m for s in result["systems"].values() for m in s.get("tools", {}).values()]
+    failed = [m for m in measured if m.get("error")]
+    if measured and len(failed) == len(measured):   # nothing measured: the last good bench stays
+        raise FtlmError(f"ftlm bench: every measurement failed ({len(failed)}; the first: {failed[0]['error']}); "
+                        f"{out_dir / 'bench.json'} and bench.md are unchanged")
     result["targets"] = _targets(result)
     result["elapsed_s"] = time.time() - started
     write_text(out_dir / "bench.json", json.dumps(result, indent=2) + "\n")
@@ -563,7 +588,8 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
     return result
 
 
-def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log):
+def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size, repeats, tmp, timeout, log,
+                  force=False):
     """``ssp``: what our routes time (the fixed-time systems: the paper's law); ``foreign_ssp``:
     the SSP as built, which fmpy and libcosim run (and ftlm run again, to compare, if it differs)."""
     native = system.endswith("_native")
@@ -582,7 +608,7 @@ def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size,
             continue
         route_ssp = foreign_ssp if tool in FOREIGN_TOOLS else ssp
         sysres["tools"][tool] = _measure(tool, system, route_ssp, stop_time, step_size, repeats, tmp, timeout, log,
-                                         first, every)
+                                         first, every, force)
     if Path(foreign_ssp) != Path(ssp) and any(t in tools for t in FOREIGN_TOOLS):
         # the foreign tools' SSP through our master, for the comparison: with the CSV, and in
         # memory (libcosim records nothing, fmpy records in memory)
@@ -600,12 +626,13 @@ def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size,
     _ratios(sysres)
 
 
-def _measure(tool, system, ssp, stop_time, step_size, repeats, tmp, timeout, log, first=None, every=None) -> dict:
+def _measure(tool, system, ssp, stop_time, step_size, repeats, tmp, timeout, log, first=None, every=None,
+             force=False) -> dict:
     """Median over ``repeats`` fresh processes of one route on one system."""
     walls, runs, cpus, loads, errors, last, reps = [], [], [], [], [], {}, []
     for rep in range(repeats):
         spec = {"case": tool, "system": system, "ssp": str(ssp), "stop_time": stop_time,
-                "step_size": step_size, "tmp": str(tmp)}
+                "step_size": step_size, "tmp": str(tmp), "force": force}
         spec.update(every or {})
         if rep == 0:
             spec.update(first or {})
@@ -900,7 +927,7 @@ def markdown(res) -> str:
             lines.append(f"| {sr.get('label', system)} | {comp} | {e['model']} | {e['calls']} | "
                          f"{e['step_mean_us']:.2f} | {mp('setReal')} | {mp('getReal')} | {mp('doStep')} | "
                          f"{mp('sample')} | {_load_range(e.get('load_1min'))} |")
-    lines += ["", "Targets (issue 17; the last two from issue 8):", "",
+    lines += ["", "Targets:", "",
               "| target | limit | measured | holds | load |", "|---|---|---:|---|---:|"]
     for t in res["targets"]:
         ok = {True: "yes", False: "**no**", None: t.get("note") or "not measured"}[t["ok"]]
@@ -926,6 +953,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--output-dir", type=Path, default=Path("results/bench"),
                    help="where bench.json and bench.md go (default results/bench)")
     p.add_argument("--repeats", type=int, default=3, help="runs per measurement (median reported)")
+    add_force_option(p)
     p.add_argument("--quick", action="store_true", help="short check: 1 s simulated, 1 run")
     p.add_argument("--stop-time", type=float, help="simulated time [s] (default 20, --quick 1)")
     p.add_argument("--step-size", type=float, default=1e-3)
@@ -942,7 +970,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args) -> int:
     res = run_bench(out_dir=args.output_dir, repeats=args.repeats, quick=args.quick, stop_time=args.stop_time,
                     step_size=args.step_size, ssp_dir=args.ssp_dir, tools=tuple(args.tools),
-                    systems=tuple(args.systems), ssp_paths=dict(args.ssp))
+                    systems=tuple(args.systems), ssp_paths=dict(args.ssp), force=args.force)
     print(markdown(res))
     print(f"written: {Path(args.output_dir) / 'bench.json'}, {Path(args.output_dir) / 'bench.md'}")
     return 0

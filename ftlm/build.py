@@ -6,7 +6,7 @@ import tempfile
 from pathlib import Path
 
 from . import parameter_sets, systems
-from ftlm_io.atomic import locked
+from ftlm_io.atomic import check_folder, locked
 from ftlm_io.errors import FtlmError
 from ssp.writer import build_ssp
 
@@ -33,7 +33,7 @@ def build_all(out_dir: Path, cross_check: bool = False, fmi_versions=FMI_VERSION
     versions = tuple(sorted(set(fmi_versions)))
     if not versions or any(v not in FMI_VERSIONS for v in versions):
         raise FtlmError(f"build: FMI version(s) {fmi_versions!r}: choose from {FMI_VERSIONS}")
-    out_dir = Path(out_dir)
+    out_dir = check_folder(out_dir, (), "build")   # a file or a link to nothing there: one line, nothing built
     with locked(out_dir, "build folder", folder=True):   # one build into a folder at a time
         return _build_all(out_dir, cross_check, versions)
 

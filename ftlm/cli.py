@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import os
+import signal
 import sys
 import threading
 import traceback
@@ -12,17 +14,10 @@ from .studies import compare
 
 from ftlm_cosim.master import COUPLINGS
 from ftlm_io.errors import FtlmError
+from ftlm_io.options import add_force_option, check_numbers
 from ftlm_io.version import generation_tool
 
 __all__ = ["main", "build_parser"]
-
-
-def _positive_float(text):
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    return v
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,8 +40,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("ssp", type=Path)
     r.add_argument("--parameters", metavar="NAME|FILE.ssv",
                    help="parameter set shipped in the SSP (e.g. paper-experiment) or a .ssv file")
-    r.add_argument("--stop-time", type=_positive_float)
-    r.add_argument("--step-size", type=_positive_float)
+    r.add_argument("--stop-time", type=float)
+    r.add_argument("--step-size", type=float)
     r.add_argument("--coupling", choices=COUPLINGS, default=None,
                    help="gauss-seidel (default): the controller's torque at t from the plant's outputs at t; "
                         "jacobi: outputs exchanged after the step, as libcosim and fmpy's simulate_ssp do "
@@ -64,6 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--strict", action="store_true",
                    help="with --replace: refuse the FMU if it lacks a parameter bound for the component "
                         "(default: drop those parameters with a warning)")
+    add_force_option(r)
 
     i = sub.add_parser("info", help="describe an SSP package")
     i.add_argument("ssp", type=Path)
@@ -105,6 +101,7 @@ def _cmd_run(args):
     from ftlm_io.atomic import check_target, same_file
     from ftlm_cosim.master import parse_override, simulate
 
+    check_numbers(stop_time=args.stop_time, step_size=args.step_size)   # the span and size: once the SSP is open
     overrides = {}
     for text in args.overrides:
         name, value = parse_override(text)
@@ -138,7 +135,7 @@ def _cmd_run(args):
     try:
         result = simulate(ssp_path, stop_time=args.stop_time, step_size=args.step_size,
                           parameter_set=args.parameters, overrides=overrides, output=output,
-                          signals=args.signals, progress=not args.quiet, coupling=args.coupling)
+                          signals=args.signals, progress=not args.quiet, coupling=args.coupling, force=args.force)
     finally:
         if temporary is not None:
             Path(temporary).unlink(missing_ok=True)
@@ -179,6 +176,7 @@ def _cmd_info(args):
 
 
 def _cmd_compare(args):
+    check_numbers(stop_time=args.stop_time, step_size=args.step_size)   # before any build or run
     return compare.run(args) or 0
 
 
@@ -206,6 +204,26 @@ def _cmd_host_env(args):
     return host_env.run(args)
 
 
+def _stdout_is_gone() -> bool:
+    """Whether our standard output is a pipe whose reader has gone away (the kernel reports
+    POLLERR on its write end); if so, further output goes nowhere (the interpreter's last
+    flush would otherwise print a traceback of its own)."""
+    import select
+
+    try:
+        fd = sys.stdout.fileno()
+        poll = select.poll()
+        poll.register(fd, select.POLLOUT)
+        if not any(events & select.POLLERR for _, events in poll.poll(0)):
+            return False
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+        return True
+    except (OSError, ValueError, AttributeError):
+        return False
+
+
 def main(argv=None) -> int:
     from ftlm_io.signals import Terminated, terminate_as_interrupt
 
@@ -217,6 +235,10 @@ def main(argv=None) -> int:
         terminate_as_interrupt()   # SIGTERM cleans up like Ctrl-C (ftlm_io.signals)
     try:
         return int(handler(args) or 0)
+    except BrokenPipeError:
+        if not _stdout_is_gone():
+            raise
+        return 128 + signal.SIGPIPE   # quiet, as a Unix tool killed by SIGPIPE (`ftlm info X | head`)
     except KeyboardInterrupt as e:
         if args.debug:
             raise

@@ -32,7 +32,8 @@ from pathlib import Path
 
 from ftlm_io.errors import FtlmError
 
-__all__ = ["HostEnvironment", "host_environment", "shell_lines", "environ_for_host", "find_libpython"]
+__all__ = ["HostEnvironment", "host_environment", "shell_lines", "shell_warnings", "environ_for_host",
+           "find_libpython"]
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,8 @@ class HostEnvironment:
     version: str  # e.g. "3.11.7"
     libpython: Path
     variables: dict[str, str] = field(default_factory=dict)  # PYTHONHOME, PYTHONPATH, ...
+    # the paths a variable's value was joined from (PYTHONPATH: os.pathsep between them)
+    entries: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
 
 def _version_tag() -> str:
@@ -134,23 +137,55 @@ def host_environment() -> HostEnvironment:
     if not site.ENABLE_USER_SITE:
         variables["PYTHONNOUSERSITE"] = "1"
     return HostEnvironment(python=sys.executable, version=sys.version.split()[0], libpython=find_libpython(),
-                           variables=variables)
+                           variables=variables, entries={"PYTHONPATH": tuple(site_packages)} if site_packages else {})
 
 
-def _double_quoted(text: str) -> str:
-    return '"' + re.sub(r'(["\\$`])', r"\\\1", text) + '"'
+def _quoted(text: str) -> str:
+    """``text`` as one POSIX shell word: single quotes, each ``'`` written as ``'\\''``; any
+    character (newline, ``$``, backquote) stays literal."""
+    return "'" + text.replace("'", "'\\''") + "'"
+
+
+def _shown(text: str) -> str:
+    """``text`` safe for a comment line: control characters and non-ASCII escaped (a newline
+    in a path would end the comment and run the rest of the path as a command)."""
+    return ascii(text)[1:-1]
+
+
+# the characters that split each variable's value into entries: a path holding one cannot be
+# given there (ld.so splits LD_PRELOAD on spaces and colons; Python splits PYTHONPATH on
+# os.pathsep and PYTHONHOME on ':' into prefix and exec_prefix)
+_SEPARATORS = {"LD_PRELOAD": " :", "PYTHONPATH": os.pathsep, "PYTHONHOME": ":"}
+
+
+def shell_warnings(env: HostEnvironment) -> list[str]:
+    """One line per value the host's loader or Python would split into other paths."""
+    values = {"LD_PRELOAD": [str(env.libpython)],
+              **{name: env.entries.get(name, (value,)) for name, value in env.variables.items()}}
+    warnings = []
+    for name, paths in values.items():
+        for path in paths:
+            found = sorted({repr(c) for c in _SEPARATORS.get(name, "") if c in path})
+            if found:
+                warnings.append(f"{name}: the path '{_shown(path)}' holds {' and '.join(found)}, which "
+                                f"{'ld.so' if name == 'LD_PRELOAD' else 'Python'} reads as a separator: the host "
+                                "will not find it there (use a link or copy at a path without)")
+    return warnings
 
 
 def shell_lines(env: HostEnvironment) -> list[str]:
-    """POSIX shell lines for ``eval "$(ftlm host-env)"``; LD_PRELOAD and PYTHONPATH keep what was set before."""
-    lines = [f"# ftlm host-env: a non-Python host running our pythonfmu FMUs with {env.python} "
-             f"(CPython {env.version})",
-             f"export LD_PRELOAD={_double_quoted(str(env.libpython))[:-1]}${{LD_PRELOAD:+:$LD_PRELOAD}}\""]
+    """POSIX shell lines for ``eval "$(ftlm host-env)"``: every value single-quoted, no raw path
+    in the comment; LD_PRELOAD and PYTHONPATH keep what was set before."""
+    lines = [f"# ftlm host-env: a non-Python host running our pythonfmu FMUs with {_shown(env.python)} "
+             f"(CPython {_shown(env.version)})",
+             f'export LD_PRELOAD={_quoted(str(env.libpython))}"${{LD_PRELOAD:+:$LD_PRELOAD}}"']
     for name, value in env.variables.items():
+        if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", name):
+            raise FtlmError(f"ftlm host-env: {name!r} is not a shell variable name")
         if name == "PYTHONPATH":
-            lines.append(f"export PYTHONPATH={_double_quoted(value)[:-1]}${{PYTHONPATH:+:$PYTHONPATH}}\"")
+            lines.append(f'export PYTHONPATH={_quoted(value)}"${{PYTHONPATH:+:$PYTHONPATH}}"')
         else:
-            lines.append(f"export {name}={_double_quoted(value)}")
+            lines.append(f"export {name}={_quoted(value)}")
     return lines
 
 
@@ -166,6 +201,12 @@ def environ_for_host(env: HostEnvironment, base: dict[str, str] | None = None) -
 
 
 def run(args) -> int:
-    """``ftlm host-env``: print the export lines."""
-    print("\n".join(shell_lines(host_environment())))
+    """``ftlm host-env``: print the export lines (a path's bytes as they are, non-UTF-8 too);
+    a path the host could not use is a warning on stderr."""
+    env = host_environment()
+    for warning in shell_warnings(env):
+        print(f"ftlm: warning: {warning}", file=sys.stderr)
+    sys.stdout.flush()
+    sys.stdout.buffer.write(("\n".join(shell_lines(env)) + "\n").encode("utf-8", "surrogateescape"))
+    sys.stdout.flush()
     return 0

@@ -6,30 +6,7 @@ import os
 from pathlib import Path
 
 from ftlm_io.errors import FtlmError
-
-
-def _positive_int(text):
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {v}")
-    return v
-
-
-def _positive_float(text):
-    import argparse
-
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not v > 0:
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text}")
-    return v
+from ftlm_io.options import check_numbers
 
 
 EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
@@ -55,21 +32,21 @@ def add_arguments(p) -> None:
                    help="settling: settling time vs initial tracking error, fixed-time vs PSF, against T_max; "
                         "shaping-sensitivity: the shaped scenario's targets with the shaper's modes and the "
                         "plant off (docs/reproduction.md)")
-    p.add_argument("--workers", type=_positive_int, default=None,
+    p.add_argument("--workers", type=int, default=None,
                    help=f"local worker processes (default: the number of cores, {os.cpu_count()})")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
-    p.add_argument("--timeout", type=_positive_float, default=None,
+    p.add_argument("--timeout", type=float, default=None,
                    help="seconds per run; a run over it is recorded as timeout and its worker killed and replaced")
     p.add_argument("--retry-failed", action="store_true", help="re-run the runs recorded as failed or timeout")
     p.add_argument("--output", type=Path, default=None, help="results folder (overrides the spec's [output] path)")
     p.add_argument("--quiet", action="store_true")
     g = p.add_argument_group("presets")
-    g.add_argument("--points", type=_positive_int, default=10,
+    g.add_argument("--points", type=int, default=10,
                    help="settling: initial errors from 5 %% to 95 %% of k_b (default 10)")
-    g.add_argument("--stop-time", type=_positive_float, default=None,
+    g.add_argument("--stop-time", type=float, default=None,
                    help="seconds per run (default: settling 10, shaping-sensitivity 20)")
-    g.add_argument("--step-size", type=_positive_float, default=1e-3)
-    g.add_argument("--band-deg", type=_positive_float, default=0.5, help="settling band (default 0.5 deg)")
+    g.add_argument("--step-size", type=float, default=1e-3)
+    g.add_argument("--band-deg", type=float, default=0.5, help="settling band (default 0.5 deg)")
     g.add_argument("--parameters", default=None,
                    help="parameter set (default: settling paper-simulation, shaping-sensitivity shaped)")
     g.add_argument("--build-dir", type=Path, default=Path("build"), help="where FTLM.ssp and FTLM_PSF.ssp are "
@@ -84,6 +61,12 @@ def run(args) -> int:
         if not args.quiet:
             print(f"ftlm sweep: {text}", flush=True)
 
+    # the options' numbers before anything is read or run (a spec's own: ftlm_batch.spec); the
+    # presets' runs start at 0 and their step count is known here
+    preset_stop = {"settling": 10.0, "shaping-sensitivity": 20.0}.get(args.preset)
+    stop = args.stop_time if args.stop_time is not None else preset_stop
+    check_numbers(workers=args.workers, timeout=args.timeout, points=args.points, band_deg=args.band_deg,
+                  step_size=args.step_size, stop_time=stop, start_time=0.0 if args.preset else None)
     if sum(bool(x) for x in (args.spec, args.example, args.preset)) > 1:
         raise FtlmError("sweep: give one of a SPEC file, --example or --preset")
     if args.example:
@@ -105,7 +88,7 @@ def run(args) -> int:
         from .studies.shaping_sensitivity import score, sensitivity_runs, sensitivity_spec, write_outputs
 
         spec = sensitivity_spec(args.build_dir, args.output, args.parameters or "shaped",
-                                args.stop_time if args.stop_time is not None else 20.0, args.step_size)
+                                stop, args.step_size)
         runs, keys = sensitivity_runs(spec)
         report = run_sweep(spec, runs, extra_keys=keys, **common)
         say(str(report))
@@ -119,7 +102,7 @@ def run(args) -> int:
 
         spec = settling_spec(args.build_dir, args.output or Path("results/sweep-settling"),
                              args.parameters or "paper-simulation",
-                             args.stop_time if args.stop_time is not None else 10.0, args.step_size, args.band_deg)
+                             stop, args.step_size, args.band_deg)
         runs = settling_runs(spec, args.points)
         report = run_sweep(spec, runs, extra_keys=("plant.theta1_0", "plant.theta2_0"), **common)
         say(str(report))

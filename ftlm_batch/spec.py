@@ -91,7 +91,8 @@ class Distribution:
 
     def draw(self, seed: int, sample: int):
         """Draw ``sample`` of this key: deterministic, independent of other keys."""
-        rng = np.random.default_rng([int(seed) & 0xFFFFFFFF, zlib.crc32(self.key.encode()), int(sample)])
+        # the whole seed (any integer >= 0: seeds below 2^32 draw what they always drew)
+        rng = np.random.default_rng([int(seed), zlib.crc32(self.key.encode()), int(sample)])
         a = self.args
         if self.dist == "uniform":
             return float(rng.uniform(a["low"], a["high"]))
@@ -201,6 +202,8 @@ def parse_spec(data: dict, source: str = "spec") -> SweepSpec:
     if "coupling" in data:
         spec.coupling = _coupling(data["coupling"], f"{source}: coupling")
     spec.seed = _number(data.get("seed", 0), f"{source}: seed", integer=True)
+    if spec.seed < 0:   # was reduced mod 2^32 without a word (-1 drew what 4294967295 draws)
+        raise FtlmError(f"{source}: seed: must be a whole number >= 0, got {spec.seed}")
     spec.samples = _number(data.get("samples", 0), f"{source}: samples", integer=True)
     if spec.samples < 0:
         raise FtlmError(f"{source}: samples: must be >= 0, got {spec.samples}")

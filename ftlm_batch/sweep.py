@@ -365,8 +365,8 @@ class ResultStore:
                 else:
                     arrays[c] = pa.array([None if v is None else str(v) for v in values], pa.string())
         table = pa.table(arrays, metadata={"ftlm_version": version()})
-        with replacing(self.parquet, what="sweep results", lock=False) as tmp:   # the folder is locked
-            pq.write_table(table, tmp)
+        with replacing(self.parquet, what="sweep results", lock=False) as tmp, open(tmp, "wb") as f:   # folder locked
+            pq.write_table(table, f)   # a file, not a path: pyarrow refuses a path that is not UTF-8
 
 
 def read_rows(folder) -> list[dict]:

@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from ftlm_io.errors import FtlmError
+from ftlm_io.options import check_numbers
 from ssp.package import SSPPackage
 from .fmi_binding import raw_fmi_function
 
@@ -53,7 +54,6 @@ GAUSS_SEIDEL = "gauss-seidel"   # outputs read in dependency order before the st
 JACOBI = "jacobi"               # outputs exchanged after the step, as libcosim and fmpy's simulate_ssp do
 COUPLINGS = (GAUSS_SEIDEL, JACOBI)
 FLUSH_ROWS = 1000
-MAX_STEPS = 10 ** 10   # communication steps per run (at ~10 us per step: more than a day)
 _STATUS = ["ok", "warning", "discard", "error", "fatal", "pending"]
 
 
@@ -554,14 +554,16 @@ class Simulation:
 
     # -- running ---------------------------------------------------------------------------
     def run(self, stop_time=None, step_size=None, parameter_set=None, overrides=None, output=None,
-            progress=False, start_time=None, flush_rows=FLUSH_ROWS, coupling=None) -> SimulationResult:
+            progress=False, start_time=None, flush_rows=FLUSH_ROWS, coupling=None, force=False) -> SimulationResult:
         """One run. ``coupling``: ``"gauss-seidel"`` (default, None) or ``"jacobi"``
-        (docs/ssp.md, "Coupling")."""
+        (docs/ssp.md, "Coupling"). ``force``: run even when the result is estimated above
+        ftlm_io.options.MAX_OUTPUT_BYTES (``--force``)."""
         pkg = self.package
         coupling = GAUSS_SEIDEL if coupling is None else coupling
         if coupling not in COUPLINGS:
             raise FtlmError(f"coupling {coupling!r}: expected one of {', '.join(COUPLINGS)}")
-        t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size)
+        kind = "memory" if output is None else ("parquet" if Path(output).suffix.lower() == ".parquet" else "csv")
+        t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size, len(self.columns), kind, force)
         values = self._collect_parameters(parameter_set, overrides)   # validates names before any FMI call
 
         wall0 = _time.perf_counter()
@@ -727,10 +729,12 @@ class Simulation:
         self.close()
 
 
-def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[float, float, float, int]:
-    """(t0, t_end, h, number of steps), every value checked before use: finite, in order,
-    and a step count that is a finite number no larger than MAX_STEPS (--stop-time 1e308,
-    --step-size 5e-324 or a start time of -1e308 would overflow it)."""
+def experiment(pkg, start_time=None, stop_time=None, step_size=None, values_per_step=0, output_format="memory",
+               force=False) -> tuple[float, float, float, int]:
+    """(t0, t_end, h, number of steps), every value checked before use (ftlm_io.options.check_numbers):
+    finite, in order, a step count no larger than MAX_STEPS (--stop-time 1e308, --step-size
+    5e-324 or a start time of -1e308 would overflow it) and, with ``values_per_step``, the
+    result's estimated size (refused above the limit unless ``force``)."""
     def number(value, what):
         try:
             x = float(value)
@@ -750,16 +754,9 @@ def experiment(pkg, start_time=None, stop_time=None, step_size=None) -> tuple[fl
         h = float(h)
     except (TypeError, ValueError):
         h = math.nan
-    if not math.isfinite(h) or h <= 0:
-        raise FtlmError(f"step size must be a positive number, got {h!r}")
-    if not math.isfinite(t_end) or t_end <= t0:
-        raise FtlmError(f"stop time {t_end!r} must be greater than the start time {t0!r}")
-    span = t_end - t0
-    steps = span / h   # may be inf (1e308 / 1e-3) or overflow the span itself (1e308 - -1e308)
-    if not math.isfinite(span) or not math.isfinite(steps) or steps > MAX_STEPS:   # e.g. --step-size 1e-300
-        raise FtlmError(f"step size {h!r} s over {span:g} s is {steps:.3g} steps, "
-                        f"more than {MAX_STEPS:.0e}: choose a larger step size or a shorter run")
-    return t0, t_end, h, max(1, math.ceil(steps - 1e-9))
+    estimate = check_numbers(labelled=False, start_time=t0, stop_time=t_end, step_size=h,
+                             values_per_step=values_per_step, output_format=output_format, force=force)
+    return t0, t_end, h, estimate.steps
 
 
 def _convert_override(var, value, name):
@@ -847,9 +844,11 @@ class _MemoryWriter(_BlockWriter):
 
 
 def partial_path(output) -> Path:
-    """Where a failed or interrupted run keeps its rows: ``<stem>.partial<suffix>``."""
-    final = Path(output)
-    return final.with_name(f"{final.stem}.partial{final.suffix or '.csv'}")
+    """Where a failed or interrupted run keeps its rows: ``<stem>.ftlm-partial<suffix>``, a
+    name no result may have (ftlm_io.atomic.partial_path)."""
+    from ftlm_io.atomic import partial_path as beside_final
+
+    return beside_final(output)
 
 
 class _CsvWriter(_BlockWriter):
@@ -858,7 +857,7 @@ class _CsvWriter(_BlockWriter):
     Rows go, a block at a time, to an exclusive temporary file beside the output
     (ftlm_io.atomic.RecordFile: under the output's lock; a failed write, e.g. disk full,
     is cut back to the last complete row). On success the file is renamed to the
-    output name (atomic); on failure it is renamed to ``<stem>.partial<suffix>`` (if
+    output name (atomic); on failure it is renamed to ``<stem>.ftlm-partial<suffix>`` (if
     it has at least one row) and the previous output, if any, is left untouched.
 
     Formatting the floats is the expensive part of recording: a full block is formatted
@@ -1054,7 +1053,7 @@ def _result_writer(output, columns, layout, inputs=()):
 
 
 def simulate(ssp_path, stop_time=None, step_size=None, parameter_set=None, overrides=None, output=None,
-             signals=None, progress=True, coupling=None) -> SimulationResult:
+             signals=None, progress=True, coupling=None, force=False) -> SimulationResult:
     """Simulate an SSP once (see :class:`Simulation` for repeated runs)."""
     from ftlm_io.atomic import check_target, locked
 
@@ -1068,7 +1067,8 @@ def simulate(ssp_path, stop_time=None, step_size=None, parameter_set=None, overr
     with lock, Simulation(ssp_path, signals=signals) as sim:
         try:
             return sim.run(stop_time=stop_time, step_size=step_size, parameter_set=parameter_set,
-                           overrides=overrides or {}, output=output, progress=progress, coupling=coupling)
+                           overrides=overrides or {}, output=output, progress=progress, coupling=coupling,
+                           force=force)
         except FtlmError as e:
             partial = sim.last_partial
             if partial is not None and str(partial) not in str(e):

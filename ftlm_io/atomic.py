@@ -1,4 +1,4 @@
-"""Safe result files: one mechanism for every file ``ftlm`` writes (issues 9 and 16).
+"""Safe result files: one mechanism for every file ``ftlm`` writes.
 
 What users of ``rsync`` or ``sqlite`` expect of a tool that writes files:
 
@@ -17,6 +17,12 @@ What users of ``rsync`` or ``sqlite`` expect of a tool that writes files:
   The lock file is removed on release (the holder unlinks it while locked; a taker
   checks that the file it locked is still the one at the path, so a lock file
   removed under it is retried).
+* **Names of our own.** Every file we put beside a target (temporary, lock, partial
+  result) is named from the target's name and fits the folder's name limit (255 bytes):
+  a long name's stem is cut and ends in ``~`` and 8 hex digits of a hash of the whole name.
+  The rows of a failed run are kept in ``<stem>.ftlm-partial<suffix>`` (:func:`partial_path`),
+  a name reserved for this: a result may not be named so (:func:`check_target`), so a partial
+  file never lands on, or is removed in place of, a file of the user's.
 * **Disk full.** Every failure to write is one :class:`FtlmError` naming the file;
   the old file is left as it was. :class:`RecordFile` (a file written as a stream
   of complete records: the master's CSV) cuts a failed write back to the last
@@ -29,6 +35,7 @@ from __future__ import annotations
 import contextlib
 import errno
 import fcntl
+import hashlib
 import os
 import secrets
 import stat
@@ -39,10 +46,44 @@ from pathlib import Path
 from .errors import FtlmError
 
 __all__ = ["check_target", "check_folder", "same_file", "locked", "replacing", "write_text", "write_bytes",
-           "RecordFile", "AppendFile"]
+           "RecordFile", "AppendFile", "partial_path", "PARTIAL_TAG"]
 
 _NEW_FILE = os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW | os.O_CLOEXEC
 _MODE = 0o666   # the kernel applies the umask, as for open()
+
+
+PARTIAL_TAG = ".ftlm-partial"   # in the name of a failed run's rows, and in no result's name
+
+
+def _name_limit(folder: Path) -> int:
+    try:
+        return os.pathconf(folder if folder.is_dir() else ".", "PC_NAME_MAX")
+    except (OSError, ValueError):
+        return 255
+
+
+def _beside(target: Path, prefix: str, tag: str, suffix: str | None = None) -> Path:
+    """``prefix + stem + tag + suffix`` in ``target``'s folder, within the folder's name limit:
+    a stem too long is cut and followed by ``~`` and 8 hex digits of a hash of the whole name."""
+    suffix = target.suffix if suffix is None else suffix
+    stem = target.name[:len(target.name) - len(target.suffix)] if target.suffix else target.name
+    name = f"{prefix}{stem}{tag}{suffix}"
+    limit = _name_limit(target.parent)
+    if len(os.fsencode(name)) <= limit:
+        return target.with_name(name)
+    digest = hashlib.sha256(os.fsencode(target.name)).hexdigest()[:8]
+    if len(os.fsencode(f"{prefix}~{digest}{tag}{suffix}")) > limit:
+        suffix = ""   # a suffix alone over the limit: dropped
+    room = limit - len(os.fsencode(f"{prefix}~{digest}{tag}{suffix}"))
+    cut = os.fsencode(stem)[:max(0, room)]
+    return target.with_name(f"{prefix}{os.fsdecode(cut)}~{digest}{tag}{suffix}")
+
+
+def partial_path(final) -> Path:
+    """Where a failed or interrupted run writing ``final`` keeps its rows:
+    ``<stem>.ftlm-partial<suffix>`` (``.csv`` when ``final`` has no suffix)."""
+    final = Path(final)
+    return _beside(final, "", PARTIAL_TAG, final.suffix or ".csv")
 
 
 def _why(error: OSError) -> str:
@@ -82,6 +123,9 @@ def check_target(path, inputs=(), what="output", replace_link=False) -> Path:
     except OSError as e:
         raise FtlmError(f"{path}: cannot write the {what} there: {_why(e)}") from None
     link = st is not None and stat.S_ISLNK(st.st_mode)
+    if PARTIAL_TAG in path.name and not replace_link:
+        raise FtlmError(f"{path}: names with {PARTIAL_TAG} are where ftlm keeps the rows of failed runs: "
+                        f"choose another name for the {what}")
     if link and not replace_link:
         raise FtlmError(f"{path}: is a symbolic link: the {what} is not written through it "
                         "(give the path of a regular file)")
@@ -120,7 +164,7 @@ _HELD: dict[str, list] = {}
 
 
 def _lock_path(target: Path, folder: bool) -> Path:
-    return target / ".ftlm.lock" if folder else target.parent / f".{target.name}.lock"
+    return target / ".ftlm.lock" if folder else _beside(target, ".", target.suffix, ".lock")
 
 
 def _holder(fd) -> str:
@@ -155,11 +199,17 @@ def _acquire(lock: Path, target: Path, what: str) -> int:
         if (mine.st_dev, mine.st_ino) != (there.st_dev, there.st_ino):
             os.close(fd)
             continue
-        label = " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])[:200] if sys.argv and sys.argv[0] else "python"
-        note = f"pid {os.getpid()}: {label}, since {time.strftime('%Y-%m-%d %H:%M:%S')}"
-        with contextlib.suppress(OSError):   # who holds it is for the message of a second writer only
-            os.ftruncate(fd, 0)
-            os.write(fd, note.encode())
+        try:
+            label = " ".join([Path(sys.argv[0]).name, *sys.argv[1:]])[:200] if sys.argv and sys.argv[0] else "python"
+            note = f"pid {os.getpid()}: {label}, since {time.strftime('%Y-%m-%d %H:%M:%S')}"
+            with contextlib.suppress(OSError):   # who holds it is for the message of a second writer only
+                os.ftruncate(fd, 0)
+                os.write(fd, note.encode("utf-8", "surrogateescape"))   # argv may hold any bytes of a path
+        except BaseException:   # never a lock left behind by a failure of ours
+            with contextlib.suppress(OSError):
+                os.unlink(lock)
+            os.close(fd)
+            raise
         return fd
     raise FtlmError(f"{target}: cannot lock the {what}: its lock file keeps changing")
 
@@ -196,7 +246,7 @@ def _new_temporary(target: Path) -> tuple[int, Path]:
     """An exclusively created, hidden temporary file beside ``target`` with its suffix
     (tools that go by the extension, like matplotlib's savefig, still work)."""
     for _ in range(100):
-        temporary = target.with_name(f".{target.stem}.{secrets.token_hex(4)}.tmp{target.suffix}")
+        temporary = _beside(target, ".", f".{secrets.token_hex(4)}.tmp")
         try:
             return os.open(temporary, _NEW_FILE, _MODE), temporary
         except FileExistsError:
@@ -255,8 +305,9 @@ def write_bytes(path, data: bytes, inputs=(), what="output", lock=True) -> None:
 
 
 def write_text(path, text: str, inputs=(), what="output", lock=True) -> None:
-    """Write ``text`` (UTF-8) to ``path`` whole or not at all."""
-    write_bytes(path, text.encode(), inputs, what, lock)
+    """Write ``text`` (UTF-8) to ``path`` whole or not at all. A path in the text that is not
+    UTF-8 (os.fsdecode's surrogate escapes) is written as the bytes of its name."""
+    write_bytes(path, text.encode("utf-8", "surrogateescape"), inputs, what, lock)
 
 
 class RecordFile:

@@ -31,6 +31,7 @@ SSP 1.0 XSDs.
 """
 from __future__ import annotations
 
+import os
 import tempfile
 import warnings
 import zipfile
@@ -378,8 +379,6 @@ def replace_component(ssp_path, component: str, fmu_path, mapping: dict[str, str
                 rewritten[m] = etree.tostring(t, xml_declaration=True, encoding="UTF-8", pretty_print=True)
         for name, data in rewritten.items():
             validate(data, "ssv", name)
-        out_path = Path(out_path) if out_path is not None else Path(
-            tempfile.mkstemp(prefix=f"ftlm-replaced-{component}-", suffix=".ssp")[1])
         package = dict(ssd_bytes)
         for m in members:
             if m in package or m == new_source:
@@ -388,10 +387,31 @@ def replace_component(ssp_path, component: str, fmu_path, mapping: dict[str, str
                 continue
             package[m] = rewritten.get(m) or (root_dir / m).read_bytes()
         package[new_source] = fmu_path.read_bytes()
-        write_package(out_path, package)
-    # the result must open with our reader (connectors against the FMU, bindings resolved)
-    with SSPPackage(out_path):
-        pass
-    return out_path
+    return _checked_package(package, Path(ssp_path), component, fmu_path, out_path)
+
+
+def _checked_package(package: dict[str, bytes], ssp_path: Path, component: str, fmu_path: Path, out_path) -> Path:
+    """Write ``package`` to a scratch file and open it with our reader (connectors against the
+    FMU, bindings resolved); only then to ``out_path`` (None: the scratch file is the result,
+    the caller removes it). A refusal names the user's files, and leaves no scratch file."""
+    fd, name = tempfile.mkstemp(prefix=f"ftlm-replaced-{component}-", suffix=".ssp")
+    os.close(fd)
+    scratch = Path(name)
+    try:
+        write_package(scratch, package)
+        try:
+            with SSPPackage(scratch):
+                pass
+        except FtlmError as e:
+            ours = f"{ssp_path.name} with {component} replaced by {fmu_path.name}"
+            raise FtlmError(str(e).replace(str(scratch), ours).replace(scratch.name, ours)) from None
+        if out_path is None:
+            return scratch
+        write_package(Path(out_path), package)
+        scratch.unlink()
+        return Path(out_path)
+    except BaseException:
+        scratch.unlink(missing_ok=True)
+        raise
 
 

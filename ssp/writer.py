@@ -22,6 +22,7 @@ sorted where order is not given by the spec).
 from __future__ import annotations
 
 import re
+import zipfile
 from pathlib import Path
 
 from lxml import etree
@@ -29,8 +30,8 @@ from lxml import etree
 from ftlm_io.archive import write_zip
 from ftlm_io.errors import FtlmError
 from ftlm_io.version import generation_tool
-from .fmi_types import is_array, ssp_type
-from .schema import NS, validate
+from .fmi_types import SUPPORTED_FMI_VERSIONS, is_array, ssp_type
+from .schema import MAX_XML_BYTES, NS, parse_xml, validate
 from .system import SystemSpec
 from .units import base_unit
 
@@ -55,10 +56,30 @@ def _fmt(x: float) -> str:
     return repr(float(x))
 
 
+def _fmi_version(fmu_path: Path) -> str | None:
+    """The fmiVersion an FMU's modelDescription.xml declares, read with our hardened parser."""
+    try:
+        with zipfile.ZipFile(fmu_path) as zf:
+            info = zf.getinfo("modelDescription.xml")
+            if info.file_size > MAX_XML_BYTES:
+                raise FtlmError(f"{fmu_path}: modelDescription.xml has {info.file_size} bytes, more than the "
+                                f"{MAX_XML_BYTES} bytes we parse")
+            data = zf.read(info)
+    except KeyError:
+        raise FtlmError(f"{fmu_path}: no modelDescription.xml") from None
+    except (zipfile.BadZipFile, OSError, RuntimeError, ValueError, EOFError) as e:
+        raise FtlmError(f"{fmu_path}: is not a valid FMU (zip) file: {e}") from None
+    return parse_xml(data, f"{fmu_path}:modelDescription.xml").getroot().get("fmiVersion")
+
+
 def fmu_interface(fmu_path: Path):
     """(model_description, connectors) of an FMU: connectors = [(name, kind, type, unit)]."""
     from fmpy import read_model_description
 
+    version = _fmi_version(fmu_path)   # fmpy reads an FMI 1.0 description as if it were 2.0
+    if version not in SUPPORTED_FMI_VERSIONS:
+        raise FtlmError(f"{fmu_path}: FMI {version} FMU (fmiVersion {version!r} in modelDescription.xml); "
+                        "only FMI 2.0 and 3.0 co-simulation FMUs are supported")
     try:
         md = read_model_description(str(fmu_path), validate=False)
     except Exception as e:  # fmpy raises plain Exceptions for broken FMUs

@@ -367,7 +367,7 @@ def test_master_ends_the_run_when_an_fmi3_fmu_requests_terminate_simulation(fmus
         assert plant.failed == 3   # so no fmi3Terminate: the FMU may only be reset or freed
     assert str(raised.value) == ("component plant: fmi3DoStep returned error at t = 0.005 s: "
                                  "the FMU requested terminateSimulation at t = 0.006")
-    partial = read_csv(tmp_path / "r.partial.csv")
+    partial = read_csv(tmp_path / "r.ftlm-partial.csv")
     assert len(partial) == 6   # t = 0 .. 5 ms: the row at 5 ms is recorded before the step from it
     for j, name in enumerate(sim.columns):
         assert np.array_equal(partial[name], clean[:6, j]), name

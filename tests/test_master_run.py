@@ -81,7 +81,7 @@ def test_interrupted_run_leaves_readable_partial_csv(tmp_path, test_fmus, monkey
     with pytest.raises(KeyboardInterrupt), Simulation(chain(tmp_path, test_fmus)) as sim:
         sim.run(stop_time=3.0, step_size=0.001, output=out, flush_rows=500)
     assert out.read_text() == "previous result\n"          # the old final file is untouched
-    partial = tmp_path / "res.partial.csv"
+    partial = tmp_path / "res.ftlm-partial.csv"
     data = read_csv(partial)
     assert len(data) == 1500 and data["time"][-1] == pytest.approx(1.499)
     assert list(data.dtype.names)[:1] == ["time"]
@@ -93,7 +93,7 @@ def test_failing_fmu_mid_run(tmp_path, test_fmus):
         simulate(chain(tmp_path, test_fmus), stop_time=1.0, step_size=0.01, output=out,
                  overrides={"integ.fail_at": 0.305}, progress=False)
     assert not out.exists()
-    data = read_csv(tmp_path / "fail.partial.csv")
+    data = read_csv(tmp_path / "fail.ftlm-partial.csv")
     assert data["time"][-1] == pytest.approx(0.30)
     assert data["integ.x"][-1] == pytest.approx(0.60)
 
@@ -102,7 +102,7 @@ def test_successful_csv_is_fmpy_readable_and_atomic(tmp_path, test_fmus):
     out = tmp_path / "ok.csv"
     r = simulate(chain(tmp_path, test_fmus), stop_time=0.05, step_size=0.01, output=out,
                  signals=["integ.x", "gain.y"], progress=False)
-    assert r.output == out and not (tmp_path / "ok.partial.csv").exists()
+    assert r.output == out and not (tmp_path / "ok.ftlm-partial.csv").exists()
     assert out.read_text().splitlines()[0] == '"time","integ.x","gain.y"'
     data = read_csv(out)
     assert np.allclose(data["time"], np.arange(6) * 0.01)

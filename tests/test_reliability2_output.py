@@ -103,14 +103,14 @@ def test_output_onto_a_device_fifo_directory_or_link_is_refused(tmp_path, test_f
 
 
 def test_symlink_planted_at_the_partial_name_is_replaced_not_followed(tmp_path, test_fmus):
-    """A failed run keeps its rows as <stem>.partial.csv: a symbolic link planted there is
+    """A failed run keeps its rows as <stem>.ftlm-partial.csv: a symbolic link planted there is
     replaced by the partial file, the file it pointed to is untouched."""
     ssp = chain(tmp_path, test_fmus)
     victim = tmp_path / "victim.txt"
     victim.write_text("precious\n")
-    partial = tmp_path / "r.partial.csv"
+    partial = tmp_path / "r.ftlm-partial.csv"
     partial.symlink_to(victim)
-    with pytest.raises(FtlmError, match=r"partial result kept in .*r\.partial\.csv"):
+    with pytest.raises(FtlmError, match=r"partial result kept in .*r\.ftlm-partial\.csv"):
         simulate(ssp, stop_time=1.0, step_size=0.01, output=tmp_path / "r.csv",
                  overrides={"integ.fail_at": 0.305}, progress=False)
     assert victim.read_text() == "precious\n"
@@ -287,10 +287,10 @@ def test_disk_full_while_writing_the_csv_is_one_line_and_keeps_complete_rows(tmp
     message = str(raised.value)
     assert "r.csv: cannot write the result CSV: No space left on device" in message
     assert "partial result kept in" in message and "\n" not in message
-    lines = (tmp_path / "r.partial.csv").read_text().splitlines()
+    lines = (tmp_path / "r.ftlm-partial.csv").read_text().splitlines()
     assert len(lines) > 1000 and all(line.count(",") == lines[0].count(",") for line in lines)
-    assert (tmp_path / "r.partial.csv").read_bytes().endswith(b"\n")
-    data = read_csv(tmp_path / "r.partial.csv")
+    assert (tmp_path / "r.ftlm-partial.csv").read_bytes().endswith(b"\n")
+    data = read_csv(tmp_path / "r.ftlm-partial.csv")
     assert len(data) == len(lines) - 1 and np.allclose(np.diff(data["time"]), 0.001)
     assert not (tmp_path / "r.csv").exists()
 
@@ -310,8 +310,8 @@ def test_file_size_limit_in_a_real_process_is_one_line(tmp_path, test_fmus):
                           preexec_fn=limit)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 1 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    assert "r.csv: cannot write the result CSV: File too large" in lines[0] and "r.partial.csv" in lines[0]
-    partial = (tmp_path / "r.partial.csv").read_text().splitlines()
+    assert "r.csv: cannot write the result CSV: File too large" in lines[0] and "r.ftlm-partial.csv" in lines[0]
+    partial = (tmp_path / "r.ftlm-partial.csv").read_text().splitlines()
     assert all(line.count(",") == partial[0].count(",") for line in partial) and len(partial) > 1000
     assert not out.exists()
 

@@ -107,13 +107,13 @@ def test_sigterm_to_ftlm_run_completes_the_partial_csv_and_cleans_up(tmp_path, p
             proc.kill()
     assert proc.returncode == 143, err
     assert err.strip().splitlines() == ["ftlm: error: terminated (SIGTERM)"]
-    partial = tmp_path / "long.partial.csv"
+    partial = tmp_path / "long.ftlm-partial.csv"
     data = read_csv(partial)
     assert len(data) >= 1000 and np.allclose(np.diff(data["time"]), 0.001)
     lines = partial.read_text().splitlines()
     assert len(lines) == len(data) + 1 and all(line.count(",") == lines[0].count(",") for line in lines)
     assert not out.exists() and list(private_tmp.iterdir()) == []
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["chain.ssp", "long.partial.csv", "tmp"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["chain.ssp", "long.ftlm-partial.csv", "tmp"]
 
 
 # -- sweeps ------------------------------------------------------------------------------------

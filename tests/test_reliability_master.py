@@ -86,7 +86,7 @@ def test_fmu_failing_mid_run_stops_with_component_function_and_time(
             sim.run(stop_time=1.0, step_size=0.01, output=out)
         assert str(raised.value).startswith(f"component {component}: {function} returned {STATUS[status]} at t = 0.3")
         # the rows so far are flushed and valid: one per communication point before the failure
-        data = read_csv(tmp_path / "r.partial.csv")
+        data = read_csv(tmp_path / "r.ftlm-partial.csv")
         assert not out.exists()
         assert np.allclose(data["time"], np.arange(len(data)) * 0.01)
         assert data["time"][-1] == pytest.approx(0.3 if attribute == "do_step" else 0.29)
@@ -120,9 +120,9 @@ def test_simulate_names_the_partial_file(tmp_path, test_fmus, monkeypatch):
     monkeypatch.setattr(master.Simulation, "_setup", setup)
     out = tmp_path / "x.csv"
     with pytest.raises(FtlmError, match=r"component integ: fmi2DoStep returned error at t = 0\.5 s "
-                                        r"\(partial result kept in .*x\.partial\.csv\)"):
+                                        r"\(partial result kept in .*x\.ftlm-partial\.csv\)"):
         simulate(chain(tmp_path, test_fmus), step_size=0.01, output=out, progress=False)
-    assert len(read_csv(tmp_path / "x.partial.csv")) == 51
+    assert len(read_csv(tmp_path / "x.ftlm-partial.csv")) == 51
 
 
 def test_ctrl_c_keeps_a_valid_partial_csv(tmp_path, test_fmus):
@@ -130,7 +130,7 @@ def test_ctrl_c_keeps_a_valid_partial_csv(tmp_path, test_fmus):
     partial CSV readable by fmpy with complete, evenly spaced rows; no final file."""
     ssp = chain(tmp_path, test_fmus, stop="10000")
     out = tmp_path / "long.csv"
-    partial = tmp_path / "long.partial.csv"
+    partial = tmp_path / "long.ftlm-partial.csv"
     proc = subprocess.Popen([sys.executable, "-m", "ftlm.cli", "run", str(ssp), "--step-size", "0.001",
                              "--output", str(out), "--quiet"], stderr=subprocess.PIPE, text=True)
     try:
@@ -173,7 +173,7 @@ def test_result_files_are_replaced_atomically(tmp_path, test_fmus, monkeypatch):
             sim.run(stop_time=0.1, step_size=0.01, output=out)
     assert out.read_text() == "old\n"
     simulate(chain(tmp_path, test_fmus), stop_time=0.1, step_size=0.01, output=out, progress=False)
-    assert len(read_csv(out)) == 11 and not (tmp_path / "r.partial.csv").exists()
+    assert len(read_csv(out)) == 11 and not (tmp_path / "r.ftlm-partial.csv").exists()
 
     def failing_replace(src, dst):
         raise OSError("disk full (injected)")
@@ -210,7 +210,7 @@ def test_failure_mid_block_keeps_the_clean_runs_rows(tmp_path, test_fmus, coupli
         columns = sim.columns
     assert str(raised.value) == f"component {component}: {function} returned error at t = 0.3 s"
     assert raised.value.time == pytest.approx(0.3)
-    data = read_csv(tmp_path / "r.partial.csv")
+    data = read_csv(tmp_path / "r.ftlm-partial.csv")
     rows = 31 if attribute == "do_step" else 30
     assert len(data) == rows
     for j, name in enumerate(columns):

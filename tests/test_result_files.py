@@ -108,7 +108,7 @@ def test_csv_and_parquet_hold_the_in_memory_result_bit_for_bit(tmp_path, test_fm
     for j, name in enumerate(memory.columns):
         assert str(table.schema.field(name).type) == "double"
         assert np.array_equal(_bits(table.column(name).to_numpy()), _bits(memory.data[:, j])), name
-    assert not list(tmp_path.glob("*.partial*"))
+    assert not list(tmp_path.glob("*partial*"))
 
 
 def test_failed_parquet_run_keeps_a_readable_partial_file(tmp_path, test_fmus):
@@ -125,6 +125,6 @@ def test_failed_parquet_run_keeps_a_readable_partial_file(tmp_path, test_fmus):
         with pytest.raises(Exception, match="fmi2DoStep returned error"):
             sim.run(stop_time=1.0, step_size=0.001, output=tmp_path / "r.parquet", flush_rows=100)
     assert not (tmp_path / "r.parquet").exists()
-    partial = pq.read_table(tmp_path / "r.partial.parquet")
+    partial = pq.read_table(tmp_path / "r.ftlm-partial.parquet")
     assert 400 <= partial.num_rows <= 501 and partial.column_names[0] == "time"
     assert np.all(np.diff(partial.column("time").to_numpy()) > 0)

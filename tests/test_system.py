@@ -102,7 +102,7 @@ def test_ftlm_run_writes_a_csv(built_products, tmp_path, capsys):
     data = read_csv(str(output))
     assert len(data) == 201 and data["time"][-1] == pytest.approx(0.2)
     assert "plant.alpha2" in data.dtype.names and "controller.tau1" in data.dtype.names
-    assert not (tmp_path / "run.partial.csv").exists()
+    assert not (tmp_path / "run.ftlm-partial.csv").exists()
 
 
 def test_experiment_parameter_set_is_applied(built_products):

@@ -1,6 +1,6 @@
 """``ftlm study robustness``: which controller configuration survives which coupling and step size.
 
-The sampled-data question the paper's continuous-time proof leaves open (issue 14). Every
+The sampled-data question the paper's continuous-time proof leaves open. Every
 configuration (``CONFIGURATIONS``: the law as written, each shipped fixed-time set, PSF; the
 rig sets carry the virtual rig's sensor models) runs on its SSP under both couplings of the
 master (Gauss-Seidel, and Jacobi: the one-step torque delay of libcosim and fmpy's
@@ -8,7 +8,7 @@ simulate_ssp, bit-identical to libcosim) at every step size of ``STEP_SIZES``, 2
 paper's reference. On the sweep machinery (:mod:`ftlm_batch`): local worker processes or a
 Dask cluster (``--scheduler``), results resumable in ``<output>/runs.csv``.
 
-The shaped-reference rows feed the controller issue 15's input-shaped reference (ZVD at the
+The shaped-reference rows feed the controller the input-shaped reference (ZVD at the
 plant's first clamped-hub mode, ZV at the second); their errors are against the shaped reference.
 
 Per run (``ftlm_batch.sweep.execute``): completed or not (the time of the refused step),
@@ -36,7 +36,7 @@ __all__ = ["CONFIGURATIONS", "STEP_SIZES", "COUPLINGS", "robustness_spec", "robu
 
 #: key -> (label, SSP stem, parameter set, overrides). A configuration whose set the SSP does
 #: not ship is left out and named in the report (a set another branch adds runs here once it
-#: is shipped). The shaped rows are issue 15's input-shaped reference (ZVD + ZV at the plant's
+#: is shipped). The shaped rows are the input-shaped reference (ZVD + ZV at the plant's
 #: clamped-hub modes, parameter sets shaped, virtual-rig-shaped, paper-decoupled-shaped,
 #: robust-shaped).
 CONFIGURATIONS = {
@@ -167,7 +167,7 @@ def headline(rows, configurations, couplings, step_sizes) -> list[str]:
     return lines
 
 
-def write_figure(rows, configurations, couplings, step_sizes, path: Path) -> Path:
+def write_figure(rows, configurations, couplings, step_sizes, path: Path, inputs=()) -> Path:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import ListedColormap
     from matplotlib.figure import Figure
@@ -206,7 +206,7 @@ def write_figure(rows, configurations, couplings, step_sizes, path: Path) -> Pat
     fig.suptitle("Robustness map: 20 s on the paper's reference", fontsize=11)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    with replacing(path) as tmp:
+    with replacing(path, inputs, "study figure") as tmp:
         fig.savefig(tmp, dpi=110, bbox_inches="tight")
     return path
 
@@ -214,7 +214,9 @@ def write_figure(rows, configurations, couplings, step_sizes, path: Path) -> Pat
 def write_report(rows, spec, configurations, couplings, step_sizes, missing: dict, report: Path,
                  command: str) -> dict:
     report = Path(report)
-    figure = write_figure(rows, configurations, couplings, step_sizes, report.parent / "figures" / "robustness_margin.png")
+    inputs = list(spec.ssps)
+    figure = write_figure(rows, configurations, couplings, step_sizes, report.parent / "figures" / "robustness_margin.png",
+                          inputs)
     by = {(r["configuration"], r["coupling"], r["step_size"]): r for r in rows}
     keys = [k for k in configurations if k not in missing]
     lines_head = headline(rows, keys, couplings, step_sizes)
@@ -291,7 +293,7 @@ def write_report(rows, spec, configurations, couplings, step_sizes, missing: dic
             reasons[why] = reasons.get(why, 0) + 1
         md += ["", "Why runs stopped: " + "; ".join(f"{why} ({n} of {len(failed)})" for why, n in reasons.items())
                + " (each run's logged reason: the `error` column of runs.csv)."]
-    write_text(report, "\n".join(md) + "\n")
+    write_text(report, "\n".join(md) + "\n", inputs, "study report")
     return {"report": report, "figure": figure, "headline": lines_head}
 
 
@@ -313,22 +315,20 @@ def abruptness(rows) -> str | None:
 
 # -- command line ----------------------------------------------------------------------------------
 def add_arguments(p) -> None:
-    from ..sweep_cli import _positive_float, _positive_int
-
     p.add_argument("study", choices=["robustness"], help="robustness: the map of docs/robustness.md")
     p.add_argument("--build-dir", type=Path, default=Path("build"),
                    help="where FTLM.ssp and FTLM_PSF.ssp are (built there if missing)")
     p.add_argument("--output", type=Path, default=Path("results/robustness"), help="sweep results folder")
     p.add_argument("--report", type=Path, default=None,
                    help="the report (default OUTPUT/robustness.md; docs/robustness.md regenerates the document)")
-    p.add_argument("--stop-time", type=_positive_float, default=20.0)
+    p.add_argument("--stop-time", type=float, default=20.0)
     p.add_argument("--configurations", nargs="+", default=list(CONFIGURATIONS), metavar="KEY",
                    help="default: all of " + ", ".join(CONFIGURATIONS))
     p.add_argument("--couplings", nargs="+", default=list(COUPLINGS), choices=COUPLINGS)
-    p.add_argument("--step-sizes", nargs="+", type=_positive_float, default=list(STEP_SIZES), metavar="H")
-    p.add_argument("--workers", type=_positive_int, default=None)
+    p.add_argument("--step-sizes", nargs="+", type=float, default=list(STEP_SIZES), metavar="H")
+    p.add_argument("--workers", type=int, default=None)
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
-    p.add_argument("--timeout", type=_positive_float, default=None, help="seconds per run")
+    p.add_argument("--timeout", type=float, default=None, help="seconds per run")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -341,7 +341,18 @@ def run(args) -> int:
         if not args.quiet:
             print(f"ftlm study: {text}", flush=True)
 
+    from ftlm_io.atomic import check_folder, check_target
+    from ftlm_io.options import check_numbers
+
+    # every number and every target before any work: a bad one costs no run
+    check_numbers(start_time=0.0, stop_time=args.stop_time, step_sizes=args.step_sizes, workers=args.workers,
+                  timeout=args.timeout)
     ssps = [args.build_dir / "FTLM.ssp", args.build_dir / "FTLM_PSF.ssp"]
+    report_path = args.report or args.output / "robustness.md"
+    inputs = [*ssps, args.build_dir]
+    check_folder(args.output, inputs, "study results")
+    check_target(report_path, inputs, "study report")
+    check_target(report_path.parent / "figures" / "robustness_margin.png", inputs, "study figure")
     if not all(p.is_file() for p in ssps):
         from ..build import build_all
 
@@ -360,7 +371,7 @@ def run(args) -> int:
     if args.stop_time != 20.0:
         command += f" --stop-time {args.stop_time:g}"
     out = write_report(report.rows, spec, [k for k in args.configurations], args.couplings, step_sizes, missing,
-                       args.report or args.output / "robustness.md", command)
+                       report_path, command)
     for line in out["headline"]:
         say(line)
     say(f"wrote {out['report']}, {out['figure']}, {report.summary_path}")
