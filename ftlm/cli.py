@@ -66,6 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     c = sub.add_parser("compare", help="the main job: run both controllers, write metrics and figures")
     compare.add_arguments(c)
+    add_force_option(c)
 
     from . import sweep_cli
 

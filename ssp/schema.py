@@ -106,11 +106,15 @@ def _pieces(data: bytes):
 
 
 def _feed(parser: etree.XMLParser, data: bytes, stop=None):
-    """Parse ``data`` piece by piece (Python handles signals between pieces); ``stop()``,
-    checked after every piece, ends parsing early when it returns True. The root, or None."""
-    for line, piece in _pieces(data):
+    """Parse ``data`` in pieces of 64 KiB (Python handles signals between pieces); with
+    ``stop(line)``, a line at a time, checked after every piece: parsing ends early when it
+    returns True. The root, or None when stopped."""
+    if stop is None:
+        for start in range(0, len(data), _PIECE):
+            parser.feed(data[start:start + _PIECE])
+    for line, piece in _pieces(data) if stop is not None else ():
         parser.feed(piece)
-        if stop is not None and stop(line):
+        if stop(line):
             return None
     if not data:
         parser.feed(b"")

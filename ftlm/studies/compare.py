@@ -267,7 +267,8 @@ def _run(args, out_dir, scenario) -> int:
                    + (f" + {len(spec.overrides)} overrides" if spec.overrides else "") + ")")
         result = simulate(ssp_path, stop_time=stop_time, step_size=args.step_size,
                           parameter_set=spec.parameter_set, overrides=dict(spec.overrides),
-                          output=out_dir / f"{name}.csv", progress=not args.quiet)
+                          output=out_dir / f"{name}.csv", progress=not args.quiet,
+                          force=getattr(args, "force", False))
         _say(args, str(result))
         values.update(result.parameters)   # what the master applied, where it reports it
         k_b = [float(values["controller.k_b_1"]), float(values["controller.k_b_2"])]
