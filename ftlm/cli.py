@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import contextlib
 import os
 import signal
 import sys
@@ -230,6 +231,8 @@ def main(argv=None) -> int:
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    with contextlib.suppress(AttributeError, ValueError):   # a path that is not UTF-8 is printed as its bytes
+        sys.stdout.reconfigure(errors="surrogateescape")
     handler = {"build": _cmd_build, "run": _cmd_run, "info": _cmd_info, "compare": _cmd_compare, "sweep": _cmd_sweep,
                "study": _cmd_study, "bench": _cmd_bench, "host-env": _cmd_host_env}[args.command]
     if threading.current_thread() is threading.main_thread():

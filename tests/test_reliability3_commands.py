@@ -26,7 +26,7 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 def _ftlm(*args, **kw):
     """``ftlm`` in a subprocess (its argv may hold any bytes)."""
     return subprocess.run([sys.executable, "-m", "ftlm.cli", *args], stdout=kw.pop("stdout", subprocess.PIPE),
-                          stderr=subprocess.PIPE, cwd=ROOT, timeout=300)
+                          stderr=subprocess.PIPE, cwd=ROOT, timeout=300, env={**os.environ, **kw.pop("env", {})})
 
 
 # -- study: targets and numbers before any run ---------------------------------------------------
@@ -161,6 +161,9 @@ def test_a_non_utf8_path_works_and_leaves_no_lock(tmp_path, test_fmus, built_pro
     assert done.returncode == 0, done.stderr
     assert sorted(os.listdir(folder)) == [b"S.csv", b"S.ssp"]     # was refused, and left .S.csv.lock
     assert len(read_csv(os.fsdecode(folder + b"/S.csv"))) == 101
+    # printed as its bytes, also where standard output would refuse them (a strict UTF-8 locale)
+    shown = _ftlm("info", folder + b"/S.ssp", env={"PYTHONIOENCODING": "utf-8:strict"})
+    assert shown.returncode == 0 and shown.stdout.startswith(b"SSP " + folder + b"/S.ssp: system"), shown.stderr
     missing = _ftlm("run", folder + b"/missing.ssp", "--quiet")
     assert missing.returncode == 1 and b"d\\udcff/missing.ssp" in missing.stderr, missing.stderr
     assert len(missing.stderr.strip().splitlines()) == 1
