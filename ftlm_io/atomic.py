@@ -12,7 +12,7 @@ What users of ``rsync`` or ``sqlite`` expect of a tool that writes files:
   a directory, a symbolic link, anything but a regular file (``/dev/null``, a FIFO,
   a socket) or one of the command's input files, with one line.
 * **One writer at a time.** :func:`locked` takes an advisory lock (``fcntl.flock``
-  on ``.<name>.lock`` beside the target, or ``.ftlm.lock`` inside a results folder):
+  on ``.<name>.ftlm-lock`` beside the target, or ``.ftlm.lock`` inside a results folder):
   a second writer fails at once with one line naming the process that holds it.
   The lock file is removed on release (the holder unlinks it while locked; a taker
   checks that the file it locked is still the one at the path, so a lock file
@@ -21,8 +21,8 @@ What users of ``rsync`` or ``sqlite`` expect of a tool that writes files:
   result) is named from the target's name and fits the folder's name limit (255 bytes):
   a long name's stem is cut and ends in ``~`` and 8 hex digits of a hash of the whole name.
   The rows of a failed run are kept in ``<stem>.ftlm-partial<suffix>`` (:func:`partial_path`),
-  a name reserved for this: a result may not be named so (:func:`check_target`), so a partial
-  file never lands on, or is removed in place of, a file of the user's.
+  a lock in ``.<name>.ftlm-lock``: names reserved for this, a result may not be named so
+  (:func:`check_target`), so neither lands on, or is removed in place of, a file of the user's.
 * **Disk full.** Every failure to write is one :class:`FtlmError` naming the file;
   the old file is left as it was. :class:`RecordFile` (a file written as a stream
   of complete records: the master's CSV) cuts a failed write back to the last
@@ -53,6 +53,7 @@ _MODE = 0o666   # the kernel applies the umask, as for open()
 
 
 PARTIAL_TAG = ".ftlm-partial"   # in the name of a failed run's rows, and in no result's name
+LOCK_SUFFIX = ".ftlm-lock"      # a file's lock beside it: .<name>.ftlm-lock (a user's .<name>.lock is not ours)
 
 
 def _name_limit(folder: Path) -> int:
@@ -126,6 +127,9 @@ def check_target(path, inputs=(), what="output", replace_link=False) -> Path:
     if PARTIAL_TAG in path.name and not replace_link:
         raise FtlmError(f"{path}: names with {PARTIAL_TAG} are where ftlm keeps the rows of failed runs: "
                         f"choose another name for the {what}")
+    if path.name.endswith(LOCK_SUFFIX):
+        raise FtlmError(f"{path}: names ending in {LOCK_SUFFIX} are ftlm's lock files: choose another name "
+                        f"for the {what}")
     if link and not replace_link:
         raise FtlmError(f"{path}: is a symbolic link: the {what} is not written through it "
                         "(give the path of a regular file)")
@@ -164,7 +168,7 @@ _HELD: dict[str, list] = {}
 
 
 def _lock_path(target: Path, folder: bool) -> Path:
-    return target / ".ftlm.lock" if folder else _beside(target, ".", target.suffix, ".lock")
+    return target / ".ftlm.lock" if folder else _beside(target, ".", target.suffix, LOCK_SUFFIX)
 
 
 def _holder(fd) -> str:

@@ -165,7 +165,7 @@ def test_two_runs_with_the_same_output_second_fails_naming_the_first(tmp_path, t
     cmd = [sys.executable, "-m", "ftlm.cli", "run", str(ssp), "--step-size", "0.0005", "--output", str(out), "--quiet"]
     first = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
     try:
-        _wait_for(lambda: (tmp_path / ".r.csv.lock").exists(), proc=first)
+        _wait_for(lambda: (tmp_path / ".r.csv.ftlm-lock").exists(), proc=first)
         started = time.monotonic()
         second = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
         waited = time.monotonic() - started
@@ -181,7 +181,7 @@ def test_two_runs_with_the_same_output_second_fails_naming_the_first(tmp_path, t
     assert first.returncode == 0, first_err
     data = read_csv(out)
     assert len(data) == 60001 and np.allclose(np.diff(data["time"]), 0.0005)
-    assert not (tmp_path / ".r.csv.lock").exists()      # released and removed
+    assert not (tmp_path / ".r.csv.ftlm-lock").exists()      # released and removed
 
 
 def test_lock_is_reentrant_in_one_process_exclusive_between_processes(tmp_path):
@@ -205,7 +205,7 @@ def test_lock_is_reentrant_in_one_process_exclusive_between_processes(tmp_path):
     # the holder died without releasing: its lock went with it, the stale file is taken over
     with atomic.locked(target), atomic.locked(target):   # re-entrant within a process
         atomic.write_text(target, "mine")
-    assert target.read_text() == "mine" and not (tmp_path / ".x.csv.lock").exists()
+    assert target.read_text() == "mine" and not (tmp_path / ".x.csv.ftlm-lock").exists()
 
 
 def _sweep_spec(tmp_path, built_products, name, grid):

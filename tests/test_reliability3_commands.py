@@ -98,9 +98,12 @@ def test_partial_rows_never_touch_a_users_file_named_like_an_old_partial(tmp_pat
     ssp = chain(tmp_path, test_fmus)
     mine = tmp_path / "keep.partial.csv"
     mine.write_text("an earlier result of mine\n")
+    my_lock = tmp_path / ".keep.csv.lock"                          # a lock file of the user's own tool
+    my_lock.write_text("held by my script\n")
     out = tmp_path / "keep.csv"
     assert main(["run", str(ssp), "--step-size", "0.01", "--quiet", "--output", str(out)]) == 0
     assert mine.read_text() == "an earlier result of mine\n"      # was deleted without a word
+    assert my_lock.read_text() == "held by my script\n"           # was truncated, then removed
     line = one_error_line(capsys, main(["run", str(ssp), "--step-size", "0.01", "--quiet", "--output", str(out),
                                         "--set", "integ.fail_at=0.305"]))
     assert "partial result kept in" in line and "keep.ftlm-partial.csv" in line
@@ -115,6 +118,8 @@ def test_a_result_may_not_take_a_partial_name(tmp_path, test_fmus, capsys):
     line = one_error_line(capsys, main(["run", str(ssp), "--quiet", "--output", str(tmp_path / "x.ftlm-partial.csv")]))
     assert "names with .ftlm-partial are where ftlm keeps the rows of failed runs" in line
     assert not (tmp_path / "x.ftlm-partial.csv").exists()
+    line = one_error_line(capsys, main(["run", str(ssp), "--quiet", "--output", str(tmp_path / ".y.csv.ftlm-lock")]))
+    assert "names ending in .ftlm-lock are ftlm's lock files" in line
 
 
 def test_a_legal_249_character_output_name_works_and_its_partial_fits(tmp_path, test_fmus, capsys):
@@ -159,7 +164,7 @@ def test_a_non_utf8_path_works_and_leaves_no_lock(tmp_path, test_fmus, built_pro
     os.rename(ssp, folder + b"/S.ssp")
     done = _ftlm("run", folder + b"/S.ssp", "--step-size", "0.01", "--quiet")
     assert done.returncode == 0, done.stderr
-    assert sorted(os.listdir(folder)) == [b"S.csv", b"S.ssp"]     # was refused, and left .S.csv.lock
+    assert sorted(os.listdir(folder)) == [b"S.csv", b"S.ssp"]     # was refused, and left a stale lock
     assert len(read_csv(os.fsdecode(folder + b"/S.csv"))) == 101
     # printed as its bytes, also where standard output would refuse them (a strict UTF-8 locale)
     shown = _ftlm("info", folder + b"/S.ssp", env={"PYTHONIOENCODING": "utf-8:strict"})
