@@ -3,7 +3,7 @@ numbers checked before any work, previous results kept, partial names of our own
 """
 from __future__ import annotations
 
-import json
+import math
 import os
 import subprocess
 import sys
@@ -12,6 +12,8 @@ from pathlib import Path
 
 import pytest
 from fmpy.util import read_csv
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ftlm import host_env
 from ftlm.cli import main
@@ -261,3 +263,27 @@ def test_replace_with_an_fmi1_fmu_says_so(tmp_path, test_fmus, capsys):
     line = one_error_line(capsys, main(["run", str(ssp), "--quiet", "--replace", f"gain={old}"]))
     assert "Old.fmu: FMI 1.0 FMU (fmiVersion '1.0' in modelDescription.xml); only FMI 2.0 and 3.0" in line
     assert "NoneType" not in line
+
+
+# -- the one numeric check, on any numbers ------------------------------------------------------
+_NUMBERS = st.floats(allow_nan=True, allow_infinity=True) | st.integers(-(2 ** 70), 2 ** 70) | st.none()
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(stop=_NUMBERS, step=_NUMBERS, repeats=st.integers(-3, 3) | st.none(), columns=st.integers(0, 100))
+def test_check_numbers_returns_a_bounded_estimate_or_one_line_naming_the_option(stop, step, repeats, columns):
+    try:
+        estimate = options.check_numbers(start_time=0.0, stop_time=stop, step_size=step, repeats=repeats,
+                                         values_per_step=columns)
+    except FtlmError as e:
+        text = str(e)
+        assert "\n" not in text
+        assert text.startswith(("--stop-time ", "--step-size ", "--repeats ")), text
+        return
+    # accepted: every given number was usable and the run is bounded
+    assert stop is None or (math.isfinite(stop) and stop > 0)
+    assert step is None or (math.isfinite(step) and step > 0)
+    assert repeats is None or repeats >= 1
+    assert estimate.steps <= options.MAX_STEPS and estimate.output_bytes <= options.MAX_OUTPUT_BYTES
+    if stop is not None and step is not None:
+        assert estimate.steps >= 1 and estimate.steps == pytest.approx(stop / step, abs=1)
