@@ -112,10 +112,11 @@ def _feed(parser: etree.XMLParser, data: bytes, stop=None):
     if stop is None:
         for start in range(0, len(data), _PIECE):
             parser.feed(data[start:start + _PIECE])
-    for line, piece in _pieces(data) if stop is not None else ():
-        parser.feed(piece)
-        if stop(line):
-            return None
+    else:
+        for line, piece in _pieces(data):
+            parser.feed(piece)
+            if stop(line):
+                return None
     if not data:
         parser.feed(b"")
     return parser.close()
