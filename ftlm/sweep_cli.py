@@ -53,6 +53,15 @@ def add_arguments(p) -> None:
                    "(built there if missing)")
 
 
+def _check_preset_targets(spec, names) -> None:
+    """The folder and the files a preset writes after its runs, checked before the first run."""
+    from ftlm_io.atomic import check_folder, check_target
+
+    check_folder(spec.output, spec.ssps, "sweep results")
+    for name in names:
+        check_target(spec.output / name, spec.ssps, "sweep report")
+
+
 def run(args) -> int:
     from ftlm_batch.sweep import run_sweep
     from ftlm_batch.spec import load_spec
@@ -89,6 +98,7 @@ def run(args) -> int:
 
         spec = sensitivity_spec(args.build_dir, args.output, args.parameters or "shaped",
                                 stop, args.step_size)
+        _check_preset_targets(spec, ("sensitivity.png", "sensitivity.md", "sensitivity.json"))
         runs, keys = sensitivity_runs(spec)
         report = run_sweep(spec, runs, extra_keys=keys, **common)
         say(str(report))
@@ -103,6 +113,7 @@ def run(args) -> int:
         spec = settling_spec(args.build_dir, args.output or Path("results/sweep-settling"),
                              args.parameters or "paper-simulation",
                              stop, args.step_size, args.band_deg)
+        _check_preset_targets(spec, ("settling_time.png", "settling.md"))
         runs = settling_runs(spec, args.points)
         report = run_sweep(spec, runs, extra_keys=("plant.theta1_0", "plant.theta2_0"), **common)
         say(str(report))

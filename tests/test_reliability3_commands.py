@@ -287,3 +287,16 @@ def test_check_numbers_returns_a_bounded_estimate_or_one_line_naming_the_option(
     assert estimate.steps <= options.MAX_STEPS and estimate.output_bytes <= options.MAX_OUTPUT_BYTES
     if stop is not None and step is not None:
         assert estimate.steps >= 1 and estimate.steps == pytest.approx(stop / step, abs=1)
+
+
+def test_a_sweep_presets_report_target_is_checked_before_any_run(tmp_path, built_products, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    victim = tmp_path / "victim.md"
+    victim.write_text("precious\n")
+    (out / "settling.md").symlink_to(victim)
+    line = one_error_line(capsys, main(["sweep", "--preset", "settling", "--build-dir",
+                                        str(built_products["FTLM"].parent), "--output", str(out), "--points", "2",
+                                        "--stop-time", "0.05", "--quiet"]))
+    assert "settling.md: is a symbolic link: the sweep report is not written through it" in line
+    assert victim.read_text() == "precious\n" and sorted(p.name for p in out.iterdir()) == ["settling.md"]
