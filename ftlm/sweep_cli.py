@@ -74,8 +74,11 @@ def run(args) -> int:
     # presets' runs start at 0 and their step count is known here
     preset_stop = {"settling": 10.0, "shaping-sensitivity": 20.0}.get(args.preset)
     stop = args.stop_time if args.stop_time is not None else preset_stop
+    from ftlm_batch.sweep import RECORDED_COLUMNS
+
     check_numbers(workers=args.workers, timeout=args.timeout, points=args.points, band_deg=args.band_deg,
-                  step_size=args.step_size, stop_time=stop, start_time=0.0 if args.preset else None)
+                  step_size=args.step_size, stop_time=stop, start_time=0.0 if args.preset else None,
+                  values_per_step=RECORDED_COLUMNS, output_format="memory", force=None)
     if sum(bool(x) for x in (args.spec, args.example, args.preset)) > 1:
         raise FtlmError("sweep: give one of a SPEC file, --example or --preset")
     if args.example:

@@ -389,13 +389,14 @@ def _check_values(pkg, key: str, spec: SweepSpec) -> None:
                   f"{where} (in {pkg.path.name})")
 
 
-def validate_names(spec: SweepSpec, extra_keys=(), warn=True, extra_sets=()) -> None:
+def validate_names(spec: SweepSpec, extra_keys=(), warn=True, extra_sets=(), values_per_step=0) -> None:
     """Every key must be a parameter of at least one SSP, before anything runs.
 
     A key that some SSPs of a list do not declare (e.g. a fixed-time gain in a
     sweep over both controllers) is not applied on those (noted on stderr).
     Also checks that the SSPs and the parameter sets (the spec's, swept ones and
-    ``extra_sets``) open.
+    ``extra_sets``) open, and the experiment's numbers (with ``values_per_step``, the values
+    a run holds per step: its size in memory, refused above ftlm_io.options.MAX_OUTPUT_BYTES).
     """
     from ftlm_cosim.master import experiment
     from ssp.package import SSPPackage
@@ -416,7 +417,7 @@ def validate_names(spec: SweepSpec, extra_keys=(), warn=True, extra_sets=()) -> 
             steps = [spec.step_size] + list(spec.grid.get("step_size", ()))
             for step_size in dict.fromkeys(steps):
                 try:   # the experiment's numbers (stop_time 1e308, step_size 5e-324): once, not in every run
-                    experiment(pkg, None, spec.stop_time, step_size)
+                    experiment(pkg, None, spec.stop_time, step_size, values_per_step, "memory", None)
                 except FtlmError as e:
                     raise FtlmError(f"{spec.source}: {path.name}: {e}") from None
             for k in keys:

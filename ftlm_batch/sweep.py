@@ -63,6 +63,8 @@ SIGNALS = ["plant.theta1", "plant.theta2", "plant.alpha1", "plant.alpha2",
 #: recorded too when the SSP has them: the fixed-time law's own error f1 (what its barrier
 #: guard checks; the composite error for variant 1)
 LAW_SIGNALS = ["controller.f1_1", "controller.f1_2"]
+#: the most values a run holds in memory per step (time, SIGNALS, LAW_SIGNALS): its size estimate
+RECORDED_COLUMNS = 1 + len(SIGNALS) + len(LAW_SIGNALS)
 #: result columns besides the metrics of ftlm_analysis.metrics
 EXTRA_COLUMNS = ["failure_time_s", "barrier_margin_law_min_rad_1", "barrier_margin_law_min_rad_2"]
 
@@ -683,7 +685,8 @@ def run_sweep(spec: SweepSpec, runs: list[RunSpec] | None = None, *, workers: in
               quiet: bool = False, checkpoint_s: float = 30.0, extra_keys=(),
               parameter_sets=None) -> SweepReport:
     own_sets = [r.experiment["parameter_set"] for r in runs or () if "parameter_set" in r.experiment]
-    validate_names(spec, extra_keys=extra_keys, warn=not quiet, extra_sets=own_sets)
+    validate_names(spec, extra_keys=extra_keys, warn=not quiet, extra_sets=own_sets,
+                   values_per_step=RECORDED_COLUMNS)
     if runs is None:
         runs = expand_runs(spec)
     timeout = timeout if timeout is not None else spec.timeout

@@ -10,8 +10,9 @@ run. It refuses, with one line naming the option and the value:
 * a stop time not after the start time, and a run of more than :data:`MAX_STEPS`
   communication steps (``--step-size 1e-300`` would never end);
 * a result estimated above :data:`MAX_OUTPUT_BYTES` (steps x recorded values x bytes per
-  value: about 20 per CSV value, 8 in Parquet or in memory) unless the command is given
-  ``--force`` (:data:`FORCE_OPTION`, the same flag in every command).
+  value: about 20 per CSV value, 8 in Parquet or in memory; the files of all runs added up,
+  in memory the longest run's) unless the command is given ``--force`` (:data:`FORCE_OPTION`,
+  the same flag in every command that has one).
 
 Imports nothing of ours but the error type.
 """
@@ -94,7 +95,7 @@ def _checked(key: str, value, labelled: bool):
 
 
 def check_numbers(*, labelled: bool = True, runs: int = 1, values_per_step: int = 0, output_format: str = "csv",
-                  force: bool = False, **values) -> Estimate:
+                  force: bool | None = False, **values) -> Estimate:
     """Check the numeric options in ``values`` (keywords of ``_RULES``: ``stop_time=``,
     ``step_size=``, ``step_sizes=[...]``, ``repeats=``, ...; None means not given); FtlmError
     with one line naming the first bad option and its value.
@@ -103,8 +104,9 @@ def check_numbers(*, labelled: bool = True, runs: int = 1, values_per_step: int 
     each run (at most MAX_STEPS) and, with ``values_per_step`` (recorded values per step,
     the time included), the result's estimated size: ``runs`` runs per step size, in
     ``output_format`` ("csv", "parquet" or "memory"); above MAX_OUTPUT_BYTES refused unless
-    ``force``. ``labelled=False``: messages without the option's name (numbers that come
-    from an SSP or a spec, not from the command line).
+    ``force`` (None: the command has no --force, and the message offers none).
+    ``labelled=False``: messages without the option's name (numbers that come from an SSP or
+    a spec, not from the command line).
     """
     unknown = sorted(set(values) - set(_RULES))
     if unknown:
@@ -140,12 +142,18 @@ def check_numbers(*, labelled: bool = True, runs: int = 1, values_per_step: int 
                             f"{MAX_STEPS:.0e}: choose a larger step size or a shorter run")
         n = max(1, math.ceil(steps - 1e-9))
         longest, total = max(longest, n), total + n * max(1, int(runs))
-    size = total * int(values_per_step) * BYTES_PER_VALUE[output_format]
+    # files add up (every run writes its own); in memory each run holds its own result only
+    memory = output_format == "memory"
+    size = (longest if memory else total) * int(values_per_step) * BYTES_PER_VALUE[output_format]
     if size > MAX_OUTPUT_BYTES and not force:
-        held = "held in memory" if output_format == "memory" else f"written ({output_format})"
-        raise FtlmError(f"the result would be about {_size(size)} {held}: {total} steps x {values_per_step} "
-                        f"values, more than the limit of {_size(MAX_OUTPUT_BYTES)}: choose a larger step size, "
-                        f"a shorter run or fewer signals, or give {FORCE_OPTION} to run anyway")
+        override = f", or give {FORCE_OPTION} to run anyway" if force is not None else ""
+        if memory:
+            raise FtlmError(f"a run would hold about {_size(size)} in memory ({longest} steps x {values_per_step} "
+                            f"values), more than the limit of {_size(MAX_OUTPUT_BYTES)}: choose a larger step "
+                            f"size or a shorter run{override}")
+        raise FtlmError(f"the result would be about {_size(size)} written ({output_format}): {total} steps x "
+                        f"{values_per_step} values, more than the limit of {_size(MAX_OUTPUT_BYTES)}: choose a "
+                        f"larger step size, a shorter run or fewer signals{override}")
     return Estimate(steps=longest, total_steps=total, output_bytes=size)
 
 

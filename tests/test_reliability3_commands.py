@@ -47,6 +47,8 @@ def test_study_report_onto_an_input_ssp_is_refused_before_any_run(tmp_path, buil
     (["--step-sizes", "-0.001"], "--step-sizes -0.001: step size must be a positive number, got -0.001"),
     (["--stop-time", "-1"], "--stop-time -1.0: stop time -1.0 must be greater than the start time 0.0"),
     (["--workers", "0"], "--workers 0: workers must be a whole number >= 1, got 0"),
+    (["--stop-time", "1e6"], "a run would hold about 416 GB in memory (4000000000 steps x 13 values), more than "
+                             "the limit of 20 GB: choose a larger step size or a shorter run"),
 ])
 def test_study_numbers_are_refused_before_any_run(tmp_path, built_products, capsys, args, message):
     # --step-sizes 1e-300 used to exit 0 and publish "completes at no step size"
@@ -55,6 +57,15 @@ def test_study_numbers_are_refused_before_any_run(tmp_path, built_products, caps
                                         "--output", str(out), "--quiet", *args]))
     assert line == f"ftlm: error: {message}" or message in line, line
     assert not out.exists()
+
+
+def test_a_sweep_whose_runs_would_not_fit_in_memory_is_refused_before_any_run(tmp_path, built_products, capsys):
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'ssp = "{built_products["FTLM"].as_posix()}"\nstop_time = 1e6\n[grid]\n"plant.m_payload" = [0.0]\n'
+                    f'[output]\npath = "{(tmp_path / "out").as_posix()}"\n')
+    line = one_error_line(capsys, main(["sweep", str(spec), "--quiet"]))
+    assert "s.toml: FTLM.ssp: a run would hold about 104 GB in memory (1000000000 steps x 13 values)" in line
+    assert "--force" not in line and not (tmp_path / "out").exists()
 
 
 # -- bench: numbers first, the last good bench kept -------------------------------------------------
@@ -223,8 +234,8 @@ def test_host_env_output_is_safe_to_eval_for_any_path(tmp_path):
 
 
 def test_host_env_warns_where_a_path_cannot_be_expressed():
-    env = host_env.HostEnvironment("python", "3.11.7", Path("/o p/lib.so"), {"PYTHONHOME": "/h", "PYTHONPATH": "/a:b:/c"},
-                                   {"PYTHONPATH": ("/a:b", "/c")})
+    env = host_env.HostEnvironment("python", "3.11.7", Path("/o p/lib.so"),
+                                   {"PYTHONHOME": "/h", "PYTHONPATH": "/a:b:/c"}, {"PYTHONPATH": ("/a:b", "/c")})
     warnings = host_env.shell_warnings(env)
     assert len(warnings) == 2
     assert warnings[0].startswith("LD_PRELOAD: the path '/o p/lib.so' holds ' ', which ld.so reads as a separator")

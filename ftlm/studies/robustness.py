@@ -215,8 +215,8 @@ def write_report(rows, spec, configurations, couplings, step_sizes, missing: dic
                  command: str) -> dict:
     report = Path(report)
     inputs = list(spec.ssps)
-    figure = write_figure(rows, configurations, couplings, step_sizes, report.parent / "figures" / "robustness_margin.png",
-                          inputs)
+    figure = write_figure(rows, configurations, couplings, step_sizes,
+                          report.parent / "figures" / "robustness_margin.png", inputs)
     by = {(r["configuration"], r["coupling"], r["step_size"]): r for r in rows}
     keys = [k for k in configurations if k not in missing]
     lines_head = headline(rows, keys, couplings, step_sizes)
@@ -345,8 +345,10 @@ def run(args) -> int:
     from ftlm_io.options import check_numbers
 
     # every number and every target before any work: a bad one costs no run
+    from ftlm_batch.sweep import RECORDED_COLUMNS
+
     check_numbers(start_time=0.0, stop_time=args.stop_time, step_sizes=args.step_sizes, workers=args.workers,
-                  timeout=args.timeout)
+                  timeout=args.timeout, values_per_step=RECORDED_COLUMNS, output_format="memory", force=None)
     ssps = [args.build_dir / "FTLM.ssp", args.build_dir / "FTLM_PSF.ssp"]
     report_path = args.report or args.output / "robustness.md"
     inputs = [*ssps, args.build_dir]
