@@ -10,7 +10,7 @@ output columns (:class:`RowLayout`) and keeps, formats or encodes them:
 * :class:`ParquetWriter`: float64 columns in Parquet row groups (pyarrow).
 
 Files go through ftlm_io.atomic.RecordFile (exclusive temporary file under the output's lock,
-renamed on success; on failure kept as ``<stem>.partial<suffix>``, see :func:`partial_path`).
+renamed on success; on failure kept as ``<stem>.ftlm-partial<suffix>``, see :func:`partial_path`).
 """
 from __future__ import annotations
 
@@ -97,9 +97,11 @@ class MemoryWriter(BlockWriter):
 
 
 def partial_path(output) -> Path:
-    """Where a failed or interrupted run keeps its rows: ``<stem>.partial<suffix>``."""
-    final = Path(output)
-    return final.with_name(f"{final.stem}.partial{final.suffix or '.csv'}")
+    """Where a failed or interrupted run keeps its rows: ``<stem>.ftlm-partial<suffix>``, a
+    name no result may have (ftlm_io.atomic.partial_path)."""
+    from ftlm_io.atomic import partial_path as beside_final
+
+    return beside_final(output)
 
 
 class CsvWriter(BlockWriter):
@@ -108,7 +110,7 @@ class CsvWriter(BlockWriter):
     Rows go, a block at a time, to an exclusive temporary file beside the output
     (ftlm_io.atomic.RecordFile: under the output's lock; a failed write, e.g. disk full,
     is cut back to the last complete row). On success the file is renamed to the
-    output name (atomic); on failure it is renamed to ``<stem>.partial<suffix>`` (if
+    output name (atomic); on failure it is renamed to ``<stem>.ftlm-partial<suffix>`` (if
     it has at least one row) and the previous output, if any, is left untouched.
 
     Formatting the floats is the expensive part of recording: a full block is formatted

@@ -163,8 +163,8 @@ def test_parquet_disk_full_mid_run_keeps_the_complete_row_groups(tmp_path, test_
         simulate(ssp, step_size=0.001, output=out, progress=False)
     monkeypatch.undo()
     assert str(raised.value).startswith(f"{out}: cannot write the result Parquet file: No space left on device")
-    assert f"(partial result kept in {tmp_path / 'r.partial.parquet'})" in str(raised.value)
-    rows = assert_complete_rows(tmp_path / "r.partial.parquet")
+    assert f"(partial result kept in {tmp_path / 'r.ftlm-partial.parquet'})" in str(raised.value)
+    rows = assert_complete_rows(tmp_path / "r.ftlm-partial.parquet")
     assert len(rows["time"]) == 5000
     assert not out.exists() and not list(tmp_path.glob(".r.*"))
 
@@ -185,7 +185,7 @@ def test_parquet_footer_that_does_not_fit_drops_the_last_row_group(tmp_path, tes
     with pytest.raises(FtlmError, match="No space left on device"):
         simulate(ssp, step_size=0.001, output=tmp_path / "r.parquet", progress=False)
     monkeypatch.undo()
-    partial = tmp_path / "r.partial.parquet"
+    partial = tmp_path / "r.ftlm-partial.parquet"
     rows = assert_complete_rows(partial)
     assert len(rows["time"]) == 3000 and pq.read_metadata(partial).num_row_groups == 3
     assert partial.stat().st_size <= capacity[0]

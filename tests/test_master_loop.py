@@ -57,7 +57,7 @@ def test_status_outside_the_fmi2_range_is_an_error(tmp_path, test_fmus, status, 
             sim.run(stop_time=1.0, step_size=0.01, output=out, coupling=coupling)
     assert str(raised.value).startswith(f"component {component}: {function} returned illegal status {status} at t = ")
     assert not out.exists()
-    rows = read_csv(tmp_path / "r.partial.csv")
+    rows = read_csv(tmp_path / "r.ftlm-partial.csv")
     assert 25 <= len(rows) <= 31   # the rows before the failing call, not all 101
 
 

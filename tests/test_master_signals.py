@@ -198,10 +198,10 @@ def test_signal_while_a_native_fmu_hangs_in_do_step(tmp_path, hostile_ssp, mode,
     assert proc.returncode == code, err
     assert err.strip().splitlines() == [message]
     assert elapsed < 2.0, f"{elapsed:.2f} s from the signal to the exit"
-    data = read_csv(results / "r.partial.csv")
+    data = read_csv(results / "r.ftlm-partial.csv")
     assert len(data) == 501 and data["time"][-1] == 0.5
     assert np.allclose(np.diff(data["time"]), 0.001) and np.array_equal(data["hostile.y"], data["time"])
-    assert sorted(p.name for p in results.iterdir()) == ["r.partial.csv"]   # no temporary file, no lock
+    assert sorted(p.name for p in results.iterdir()) == ["r.ftlm-partial.csv"]   # no temporary file, no lock
     assert list(private_tmp.iterdir()) == []                                # no extraction folder
 
 
@@ -213,9 +213,9 @@ def test_parquet_partial_of_an_abandoned_run_is_readable(tmp_path, hostile_ssp):
     _wait_until_inside_do_step(proc, results)
     elapsed, err = _signal_and_time(proc, [signal.SIGTERM])
     assert proc.returncode == 143 and elapsed < 2.0, (elapsed, err)
-    table = pq.read_table(results / "r.partial.parquet")
+    table = pq.read_table(results / "r.ftlm-partial.parquet")
     assert table.num_rows == 501 and table.column("time").to_numpy()[-1] == 0.5
-    assert sorted(p.name for p in results.iterdir()) == ["r.partial.parquet"]
+    assert sorted(p.name for p in results.iterdir()) == ["r.ftlm-partial.parquet"]
     assert list(private_tmp.iterdir()) == []
 
 
@@ -229,7 +229,7 @@ def test_signal_inside_the_native_plants_2e9_substeps(tmp_path, built_products, 
     elapsed, err = _signal_and_time(proc, [signum])
     assert proc.returncode == code, err
     assert elapsed < 2.0, f"{elapsed:.2f} s from the signal to the exit"
-    data = read_csv(results / "n.partial.csv")
+    data = read_csv(results / "n.ftlm-partial.csv")
     assert len(data) == 1 and data["time"][0] == 0.0
-    assert sorted(p.name for p in results.iterdir()) == ["n.partial.csv"]
+    assert sorted(p.name for p in results.iterdir()) == ["n.ftlm-partial.csv"]
     assert list(private_tmp.iterdir()) == []
