@@ -112,7 +112,7 @@ def test_a_full_tmpfs_keeps_a_readable_partial_and_names_the_file(tmp_path, test
         with pytest.raises(FtlmError) as raised:
             simulate(ssp, step_size=0.001, output=out, progress=False)
         message = str(raised.value)
-        partial = out.with_name(f"r.partial{suffix}")
+        partial = out.with_name(f"r.ftlm-partial{suffix}")
         assert message.startswith(f"{out}: cannot write the {WHAT[suffix]}: No space left on device")
         assert f"(partial result kept in {partial})" in message and "\n" not in message
         rows = assert_complete_rows(partial)
@@ -226,7 +226,7 @@ def test_file_size_limit_keeps_a_readable_partial_in_a_real_run(tmp_path, test_f
                           preexec_fn=limit)
     lines = proc.stderr.strip().splitlines()
     assert proc.returncode == 1 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
-    partial = out.with_name(f"r.partial{suffix}")
+    partial = out.with_name(f"r.ftlm-partial{suffix}")
     assert lines[0].startswith(f"ftlm: error: {out}: cannot write the {WHAT[suffix]}: File too large"), lines[0]
     assert str(partial) in lines[0]
     rows = assert_complete_rows(partial)

@@ -114,7 +114,7 @@ def test_successful_csv_is_fmpy_readable_and_atomic(tmp_path, test_fmus):
     ({"overrides": {"ghost.k": 1}}, "not 'component.variable'"),
     ({"overrides": {"gain.k": "abc"}}, "not a valid Real"),
     ({"step_size": -1.0}, "step size must be a positive"),
-    ({"step_size": float("nan")}, "step size must be a positive"),
+    ({"step_size": float("nan")}, "step size nan must be a finite number"),
     ({"stop_time": -1.0}, "stop time"),
     ({"parameter_set": "nope"}, "parameter set 'nope'"),
     ({"signals": ["gain.zzz"]}, "--signals"),
