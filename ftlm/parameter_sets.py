@@ -12,7 +12,7 @@ plant deadzone.  The writer keeps, per SSP, only the names that the FMU of the
 component declares as parameters, and fails on a name no FMU declares.
 Gamma and Gamma_tau are diagonal gains (Gamma_i I): one scalar per joint.
 
-Our sets (issue 5, docs/reproduction.md), beside the paper's:
+Our sets (docs/reproduction.md), beside the paper's:
 
 * ``virtual-rig``: ``paper-experiment`` (Section 5.2 gains, law as written)
   with the rig's realism switched on in the plant: encoder quantisation
@@ -31,17 +31,20 @@ Our sets (issue 5, docs/reproduction.md), beside the paper's:
   switched to variant 1 and its gains retuned on the rig scenario itself
   (controller parameters only); plant and PSF as in ``virtual-rig``.
 
-Issue 15 (docs/reproduction.md):
+Input shaping and the decoupled plant (docs/reproduction.md):
 
 * ``shaped``, ``virtual-rig-shaped``: ``paper-simulation`` / ``virtual-rig`` with the
   reference passed through an input shaper matched to the plant's clamped-hub modes (ZVD on
   the first, ZV on the second, both joints; :func:`matching_shaper`). The law as written and
   PSF keep the paper's gains.
+* ``shaped-psf-loop``, ``virtual-rig-shaped-psf-loop``, ``paper-decoupled-shaped-psf-loop``: the
+  same with the shaper designed for PSF's own closed loop (:func:`psf_loop_shaper`), so that each
+  controller can be scored on the shaper of its own loop.
 * ``paper-decoupled``: ``paper-simulation`` on a decoupled, light, stiff link 2 (the plant the
   paper's simulated numbers imply); ``paper-decoupled-shaped``: the same with its own matched
   shaper.
 
-Issue 14 (docs/ssp.md, "Which set FTLM.ssp binds"):
+Sets that survive Jacobi coupling (docs/ssp.md, "Which set FTLM.ssp binds"):
 
 * ``robust-simulation``: variant 1 tuned (on other references, ftlm/studies/robust_tuning.py) to
   survive the one-step delay of Jacobi coupling at 1 and 2 ms;
@@ -170,7 +173,7 @@ _TUNED_RIG_FIXED_TIME: dict[str, float] = {
 }
 TUNED_VIRTUAL_RIG: dict[str, float] = {**VIRTUAL_RIG, **_TUNED_RIG_FIXED_TIME}
 
-# --- issue 15: the shaped reference and the paper's decoupled simulation plant ---------------
+# --- the shaped references and the paper's decoupled simulation plant ---------------
 
 def plant_parameters(values: dict):
     """The PlantParameters of a set (its ``plant.*`` values over the defaults)."""
@@ -194,9 +197,28 @@ def matching_shaper(values: dict, scale: float = 1.0) -> dict[str, float]:
     return {f"reference.{k}": v for k, v in shaper_parameters(modes, (ZVD, ZV)).items()}
 
 
-# The paper's law as written and PSF, the paper's gains, on one reference shaped for the plant.
+def psf_loop_shaper(values: dict) -> dict[str, float]:
+    """``reference.*`` values of the shaper designed for the closed loop of a set's PSF (its
+    K1, K2 on its plant): ZVD on the first and ZV on the second lightly damped mode of that loop
+    linearised at rest (ftlm_analysis.loop_modes.linearised_psf_modes), both joints. PSF holds the
+    hubs loosely, so its links do not ring at the clamped-hub modes :func:`matching_shaper` uses
+    (paper-simulation: 7.28 rad/s, zeta 0.097 and 18.45 rad/s, zeta 0.28, against 8.29 / 0.026
+    and 18.55 / 0.26)."""
+    from ftlm_analysis.loop_modes import linearised_psf_modes
+    from ftlm_controller.reference import ZV, ZVD, shaper_parameters
+
+    modes = linearised_psf_modes(plant_parameters(values), (values["controller.K1_1"], values["controller.K1_2"]),
+                                 (values["controller.K2_1"], values["controller.K2_2"]))
+    return {f"reference.{k}": v for k, v in shaper_parameters(modes[:2], (ZVD, ZV)).items()}
+
+
+# The paper's law as written and PSF, the paper's gains, on one reference shaped for the plant's
+# clamped-hub modes (the fixed-time law's loop: it holds the hubs to the reference), and on one
+# shaped for PSF's own closed loop (``*-psf-loop``): each controller gets the shaper of its loop.
 SHAPED: dict[str, float] = {**PAPER_SIMULATION, **matching_shaper(PAPER_SIMULATION)}
+SHAPED_PSF_LOOP: dict[str, float] = {**PAPER_SIMULATION, **psf_loop_shaper(PAPER_SIMULATION)}
 VIRTUAL_RIG_SHAPED: dict[str, float] = {**VIRTUAL_RIG, **matching_shaper(VIRTUAL_RIG)}
+VIRTUAL_RIG_SHAPED_PSF_LOOP: dict[str, float] = {**VIRTUAL_RIG, **psf_loop_shaper(VIRTUAL_RIG)}
 
 # The paper's own simulation plant, as its numbers imply (docs/reproduction.md): link 2 decoupled
 # from link 1 (h = L1 (m_link2 lc2 + m_payload L2) = 0: lc2 = 0, link 2 balanced about its joint,
@@ -206,6 +228,7 @@ VIRTUAL_RIG_SHAPED: dict[str, float] = {**VIRTUAL_RIG, **matching_shaper(VIRTUAL
 _DECOUPLED_LINK2: dict[str, float] = {"plant.lc2": 0.0, "plant.J_link2": 0.0064, "plant.Ks2": 6.9}
 PAPER_DECOUPLED: dict[str, float] = {**PAPER_SIMULATION, **_DECOUPLED_LINK2}
 PAPER_DECOUPLED_SHAPED: dict[str, float] = {**PAPER_DECOUPLED, **matching_shaper(PAPER_DECOUPLED)}
+PAPER_DECOUPLED_SHAPED_PSF_LOOP: dict[str, float] = {**PAPER_DECOUPLED, **psf_loop_shaper(PAPER_DECOUPLED)}
 
 # Variant 1 tuned to survive a one-step torque delay (Jacobi coupling: libcosim, fmpy's
 # simulate_ssp) at h = 1 and 2 ms, on references the scoring never uses: the search of
@@ -224,7 +247,7 @@ _ROBUST_FIXED_TIME: dict[str, float] = {
 }
 ROBUST_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_ROBUST_FIXED_TIME}
 
-# Issue 14 item 3: the law on the composite output on the shaped reference (the shaper of
+# The law on the composite output on the shaped reference (the shaper of
 # `shaped`, matched to the plant), tuned to survive Jacobi coupling at 1 and 2 ms AND meet ftlm
 # compare's current paper-simulation targets against PSF on the same shaped reference: the
 # search `python -m ftlm.studies.robust_tuning search --for robust-shaped` (seed 1, 150 ES steps, 859 runs,
@@ -253,6 +276,9 @@ PARAMETER_SETS: dict[str, dict[str, float]] = {
     "virtual-rig-shaped": VIRTUAL_RIG_SHAPED,
     "paper-decoupled": PAPER_DECOUPLED,
     "paper-decoupled-shaped": PAPER_DECOUPLED_SHAPED,
+    "shaped-psf-loop": SHAPED_PSF_LOOP,
+    "virtual-rig-shaped-psf-loop": VIRTUAL_RIG_SHAPED_PSF_LOOP,
+    "paper-decoupled-shaped-psf-loop": PAPER_DECOUPLED_SHAPED_PSF_LOOP,
     "robust-simulation": ROBUST_SIMULATION,
     "robust-shaped": ROBUST_SHAPED,
 }
@@ -270,6 +296,11 @@ DESCRIPTIONS = {
     "virtual-rig-shaped": "virtual-rig with the reference input-shaped for the plant's clamped-hub modes (ZVD + ZV)",
     "paper-decoupled": "paper-simulation on a decoupled, light, stiff link 2 (h = 0, J2 = 0.0064, Ks2 = 6.9)",
     "paper-decoupled-shaped": "paper-decoupled with the reference input-shaped for its clamped-hub modes",
+    "shaped-psf-loop": "paper-simulation with the reference input-shaped for PSF's own closed loop (linearised; ZVD + ZV)",
+    "virtual-rig-shaped-psf-loop": "virtual-rig with the reference input-shaped for PSF's own closed loop "
+                                   "(linearised; ZVD + ZV)",
+    "paper-decoupled-shaped-psf-loop": "paper-decoupled with the reference input-shaped for PSF's own closed loop "
+                                       "(linearised; ZVD + ZV)",
     "robust-simulation": "paper-simulation with the fixed-time law on a composite output, tuned on other references "
                          "to survive a one-step delay (Jacobi coupling) at 1 and 2 ms (ours)",
     "robust-shaped": "robust-simulation's law on the input-shaped reference (the shaper of shaped), retuned on other "

@@ -26,7 +26,8 @@ _MEASUREMENTS = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "
 # on the same (input-shaped) reference (docs/ssp.md, "Which set FTLM.ssp binds"); the paper's
 # law as written is the shipped set paper-simulation. FTLM_PSF binds the paper's set.
 _PARAMETER_SETS = ("paper-simulation", "paper-experiment", "virtual-rig", "tuned-simulation", "tuned-virtual-rig",
-                   "shaped", "virtual-rig-shaped", "paper-decoupled", "paper-decoupled-shaped", "robust-simulation",
+                   "shaped", "virtual-rig-shaped", "paper-decoupled", "paper-decoupled-shaped", "shaped-psf-loop",
+                   "virtual-rig-shaped-psf-loop", "paper-decoupled-shaped-psf-loop", "robust-simulation",
                    "robust-shaped")
 _FTLM_SETS = ("robust-shaped",) + _PARAMETER_SETS[:-1]
 

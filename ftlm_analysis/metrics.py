@@ -34,6 +34,11 @@ are ours, applied identically to every controller):
     max_t |x(t)| over the whole run.
 ``*_peak_to_peak``
     max_t x(t) - min_t x(t) over the whole run.
+``vibration_steady_state_peak_to_peak`` (window ``window``) and ``..._<W>s``
+    the paper's Table 2 "vibration peak-peak value": its text calls it "the peak-to-peak
+    value of steady-state vibration" (Section 5.3), so max - min of alpha_i within each
+    steady-state window, the largest over the windows (not over the whole run: that is
+    ``vibration_peak_to_peak``, which the square wave's transients dominate).
 ``*_steady_state`` (window ``window``, default 2 s) and ``*_steady_state_<W>s``
     max |x(t)| over the union of the steady-state windows: the worst residual
     once the reference has been at rest for a while.
@@ -174,7 +179,25 @@ def window_key(base: str, window: float) -> str:
     return f"{stem}_{window:g}s_deg"
 
 
-STEADY_STATE_BASES = ("tracking_error_steady_state_deg", "vibration_steady_state_deg")
+STEADY_STATE_BASES = ("tracking_error_steady_state_deg", "vibration_steady_state_deg",
+                      "vibration_steady_state_peak_to_peak_deg")
+
+
+def steady_state_windows(time, reference_velocity, window: float = 2.0,
+                         rest_fraction: float = REST_FRACTION, min_rest: float = MIN_REST_S) -> list[np.ndarray]:
+    """The sample indices of each steady-state window (one per interval between transitions that
+    has a rest; :func:`steady_state_mask` is their union)."""
+    mask = steady_state_mask(time, reference_velocity, window, rest_fraction, min_rest)
+    return [np.arange(begin, end)[mask[begin:end]] for begin, end in _intervals(time, reference_velocity)
+            if mask[begin:end].any()]
+
+
+def steady_state_peak_to_peak(time, signal, reference_velocity, window: float = 2.0) -> float:
+    """Max over the steady-state windows of max - min of ``signal`` within the window (NaN if
+    the run has none)."""
+    signal = np.asarray(signal, dtype=float)
+    spans = [float(np.ptp(signal[i])) for i in steady_state_windows(time, reference_velocity, window)]
+    return max(spans) if spans else math.nan
 
 
 def run_metrics(
@@ -206,12 +229,13 @@ def run_metrics(
 
     for j in range(2):
         e_deg, a_deg = error[j] * DEG, alpha[j] * DEG
-        # the main steady-state keys (window ``window``), then one pair of keys per window
+        # the main steady-state keys (window ``window``), then one set of keys per window
         for keys, w in ((STEADY_STATE_BASES, window),
                         *((tuple(window_key(b, w) for b in STEADY_STATE_BASES), w) for w in windows)):
             steady = steady_state_mask(time, dtheta_ref[j], w)
-            for key, values in zip(keys, (e_deg, a_deg)):
+            for key, values in zip(keys[:2], (e_deg, a_deg)):
                 result.setdefault(key, []).append(peak(values, steady))
+            result.setdefault(keys[2], []).append(steady_state_peak_to_peak(time, a_deg, dtheta_ref[j], w))
         result["tracking_error_max_deg"].append(float(np.max(np.abs(e_deg))))
         result["tracking_error_peak_to_peak_deg"].append(float(np.ptp(e_deg)))
         result["vibration_max_deg"].append(float(np.max(np.abs(a_deg))))
@@ -239,6 +263,8 @@ KEYS = (
     "vibration_peak_to_peak_deg",
     "vibration_steady_state_deg",
     *(window_key("vibration_steady_state_deg", w) for w in WINDOWS_S),
+    "vibration_steady_state_peak_to_peak_deg",
+    *(window_key("vibration_steady_state_peak_to_peak_deg", w) for w in WINDOWS_S),
     "vibration_rms_deg",
     "vibration_settling_time_s",
     "tracking_settling_time_s",

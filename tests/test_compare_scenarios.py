@@ -1,4 +1,5 @@
-"""ftlm compare's issue-15 scenarios: the law as written against PSF, both on the shaped reference.
+"""ftlm compare's shaped scenarios: the law as written against PSF, each on the shaper of its own loop and
+both on the same shaper, scored on the paper's claims.
 
 Each scenario is run once per session through the real command (FMUs, our master, 20 s); the
 tests read its metrics.json.
@@ -9,7 +10,8 @@ import math
 import pytest
 
 from ftlm.cli import main
-from ftlm.studies.compare import GENERALISATION_REFERENCE, SCENARIOS, TARGETS
+from ftlm.studies.compare import GENERALISATION_REFERENCE, SCENARIOS
+from ftlm_analysis.claims import PAPER_CLAIMS
 from ftlm.parameter_sets import PARAMETER_SETS
 from ftlm_analysis.metrics import WINDOWS_S
 from ftlm_controller.reference import ReferenceParams
@@ -31,33 +33,62 @@ def compared(built_products, tmp_path_factory):
     return get
 
 
+def _verdicts(comparison):
+    return {r["target"]: r["verdict"] for r in comparison["summary"]}
+
+
 @pytest.mark.parametrize("scenario", ["shaped", "virtual-rig-shaped"])
-def test_the_law_as_written_beats_psf_on_the_shaped_reference(compared, scenario):
+def test_shaped_scenarios_score_every_claim_with_each_controllers_own_shaper_first(compared, scenario):
     document = compared(scenario)
-    (comparison,) = document["comparisons"]
-    assert (comparison["controller"], comparison["baseline"]) == ("fixed_time_as_written", "psf")
-    failed = [(t["target"], t["window_s"], t.get("ratio"), t.get("outcome")) for t in comparison["targets"]
-              if not all(t["holds"])]
-    assert failed == [] and document["all_targets_hold"]
-    # every target of the list was evaluated, the steady-state one for every window
-    evaluated = {(t["target"], t["window_s"]) for t in comparison["targets"]}
-    for text, key, _, _ in TARGETS["paper"]:
-        windows = WINDOWS_S if "steady_state" in key else (None,)
-        assert {(text, w) for w in windows} <= evaluated, text
-    # both runs are on the same shaped reference; errors are also reported against the command
+    pairs = [(c["controller"], c["baseline"]) for c in document["comparisons"]]
+    assert pairs == [("fixed_time_as_written", "psf"), ("fixed_time_as_written", "psf_clamped_hub_shaper"),
+                     ("fixed_time_as_written_psf_loop_shaper", "psf")]
+    runs = SCENARIOS[scenario].runs
+    assert runs["psf"].parameter_set.endswith("-psf-loop")                  # PSF's own loop
+    assert not runs["fixed_time_as_written"].parameter_set.endswith("-psf-loop")   # clamped hub
+    paper = [c.text for c in PAPER_CLAIMS]
+    for comparison in document["comparisons"]:
+        # the same claim rows for every comparison; the steady-state ones in every window
+        assert [r["target"] for r in comparison["summary"]][:len(paper)] == paper
+        evaluated = {(t["target"], t["window_s"]) for t in comparison["targets"]}
+        for claim in PAPER_CLAIMS:
+            windows = WINDOWS_S if "steady_state" in claim.key else (None,)
+            assert {(claim.text, w) for w in windows} <= evaluated, claim.text
+        counts = comparison["counts"]
+        assert sum(counts[k] for k in ("win", "tie", "loss")) == 2 * 6
+        # a tie is never reported as a win: the headline counts what the rows say
+        ties = sum(v == "tie" for r in comparison["paper_claims"] for v in r["verdict"])
+        assert counts["tie"] == ties and f"{ties} ties" in comparison["headline"]
+    own = _verdicts(document["comparisons"][0])
+    # what the shaper cannot hide: steady-state vibration is under the strain gauge's floor for both
+    # (a tie in the 1 s and 2 s windows), the law's max tracking error and vibration are lower
+    assert own["steady-state vibration lower"] == ["tie", "tie"]
+    ss_vibration = [t for t in document["comparisons"][0]["targets"] if t["target"] == "steady-state vibration lower"]
+    assert [t["verdict"] for t in ss_vibration if t["window_s"] in (1.0, 2.0)] == [["tie", "tie"]] * 2
+    assert own["max tracking error lower"] == ["win", "win"]
     controllers = document["controllers"]
-    for run in ("psf", "fixed_time_as_written"):
+    for run in runs:
         against = controllers[run]["against_command"]
         delay = controllers[run]["shaper_delay_s"]
         assert all(0.5 < d < 1.5 for d in delay)
         # the shaper's delay is paid in the error against the unshaped command
-        assert all(a > s for a, s in zip(against["tracking_error_max_deg"],
-                                         controllers[run]["tracking_error_max_deg"]))
+        assert all(a > s for a, s in zip(against["tracking_error_max_deg"], controllers[run]["tracking_error_max_deg"]))
     assert all(math.isfinite(v) for v in controllers["fixed_time_as_written"]["barrier_margin_law_min_rad"])
 
 
+def test_on_the_psf_loop_shaper_the_law_no_longer_wins_vibration(compared):
+    """Both on the shaper designed for PSF's loop, the law's vibration is no better than PSF's
+    (max vibration of link 1 and vibration RMS: not wins), while on its own shaper it wins them."""
+    document = compared("shaped")
+    own, on_psfs = (_verdicts(document["comparisons"][i]) for i in (0, 2))
+    assert own["vibration RMS lower"] == ["win", "win"] and own["max vibration lower"] == ["win", "win"]
+    assert "win" not in on_psfs["vibration RMS lower"]
+    assert on_psfs["max vibration lower"][0] != "win"
+
+
 def test_shaped_sets_are_the_papers_sets_with_only_the_reference_changed():
-    for shaped, plain in (("shaped", "paper-simulation"), ("virtual-rig-shaped", "virtual-rig")):
+    for shaped, plain in (("shaped", "paper-simulation"), ("virtual-rig-shaped", "virtual-rig"),
+                          ("shaped-psf-loop", "paper-simulation"), ("virtual-rig-shaped-psf-loop", "virtual-rig")):
         extra = {k: v for k, v in PARAMETER_SETS[shaped].items() if PARAMETER_SETS[plain].get(k) != v}
         assert extra and all(k.startswith("reference.mode") or k.startswith("reference.ei_") for k in extra)
         params = ReferenceParams.from_dict({k.split(".", 1)[1]: v for k, v in extra.items()})

@@ -96,15 +96,18 @@ def test_every_paper_simulation_target_holds_against_psf_on_the_same_shaped_refe
 def test_the_compare_scenario_pits_robust_shaped_against_psf_on_the_same_shaped_reference(built_products, tmp_path):
     scenario = SCENARIOS["robust-shaped"]
     runs = scenario.runs
-    assert runs["fixed_time"].parameter_set == "robust-shaped" and runs["psf"].parameter_set == "shaped"
+    assert runs["fixed_time"].parameter_set == "robust-shaped" and runs["psf"].parameter_set == "shaped-psf-loop"
+    assert runs["psf_clamped_hub_shaper"].parameter_set == "shaped"   # the same shaper as robust-shaped's
     assert runs["fixed_time_as_written"].parameter_set == "shaped"   # the paper's law stays on show
     out = tmp_path / "compare"
     assert main(["compare", "--scenario", "robust-shaped", "--build-dir", str(built_products["FTLM"].parent),
                  "--output-dir", str(out), "--stop-time", "2", "--quiet"]) == 0
     document = json.loads((out / "metrics.json").read_text())
     assert [(c["controller"], c["baseline"], c["targets_list"]) for c in document["comparisons"]] == [
-        ("fixed_time", "psf", "paper-simulation"), ("fixed_time_as_written", "psf", "paper-simulation")]
-    for name in ("psf", "fixed_time", "fixed_time_as_written"):
+        ("fixed_time", "psf", "paper-simulation"), ("fixed_time", "psf_clamped_hub_shaper", "paper-simulation"),
+        ("fixed_time_as_written", "psf", "paper-simulation"),
+        ("fixed_time_as_written", "psf_clamped_hub_shaper", "paper-simulation")]
+    for name in ("psf", "fixed_time", "fixed_time_as_written", "psf_clamped_hub_shaper"):
         assert all(0.5 < d < 1.5 for d in document["controllers"][name]["shaper_delay_s"])   # shaped
     assert document["controllers"]["fixed_time"]["parameter_set"] == "robust-shaped"
     assert min(document["controllers"]["fixed_time"]["barrier_margin_law_min_rad"]) > 0

@@ -52,5 +52,5 @@ def test_preset_end_to_end_writes_table_and_figure(tmp_path, built_products):
     assert (out / "sensitivity.png").stat().st_size > 0
     table = (out / "sensitivity.md").read_text()
     assert "| **all targets** |" in table and "run failed" not in table   # every run is ok
-    for text in ("max tracking error lower", "vibration RMS lower", "peak torque <= 1.3 x"):
+    for text in ("max tracking error lower", "vibration RMS lower", "peak torque <= 1.25 x"):
         assert f"| {text} |" in table, text

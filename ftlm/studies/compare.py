@@ -10,29 +10,41 @@ maybe overrides). The run names say what each is:
   feedback (the composite output of ftlm_controller.variants, retuned);
 * ``psf_feedback``: ``FTLM_PSF.ssp`` with the same tuned set: PSF (the paper's gains) plus
   the same deflection feedback (the same beta, gamma);
-* ``*_shaped``: the same on the input-shaped reference of the scenario's plant;
-* scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (FTLM.ssp's default), every run
-  on the shaped reference.
+* shaped scenarios: ``psf`` on the reference shaped for PSF's own linearised closed loop
+  (``*-psf-loop`` sets), ``fixed_time_as_written`` on the one shaped for the clamped-hub modes
+  (the loop of a law that holds the hubs to the reference), and the named variants
+  ``psf_clamped_hub_shaper`` / ``fixed_time_as_written_psf_loop_shaper`` on the other shaper;
+  the first comparison gives each controller its own loop's shaper, the others the same shaper
+  to both;
+* scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (FTLM.ssp's default, the
+  clamped-hub shaper).
 
-Each scenario's ``comparisons`` pit a run against a baseline run on a list of targets
-(``TARGETS``). Metrics (ftlm_analysis.metrics) use the plant's true state (``plant.*_true``);
-the controllers were fed the measured outputs. A target "lower" holds only for a win: lower
-by more than the metric's resolution floor (metrics.resolution_floors: the rig's encoder and
-strain gauge; the same figures in simulation); a difference within the floor is a tie.
-Steady-state targets are evaluated for every window of metrics.WINDOWS_S and hold only if they
-hold for all of them. Writes into the output folder:
+Each scenario's ``comparisons`` pit a run against a baseline run. Every comparison scores the
+same rows: the paper's claims (ftlm_analysis.claims.PAPER_CLAIMS: Sec. 4.2 max tracking error
+and max vibration, Table 2 peak-to-peak and steady-state tracking error, steady-state vibration
+and its peak-to-peak, peak torque <= 1.25 x, the hub error inside k_b), then ``COMMON_EXTRA``,
+then the comparison's own list (``TARGETS``: what a tuned set was tuned to meet); a scenario
+adds rows, never drops one. Metrics (ftlm_analysis.metrics) use the plant's true state
+(``plant.*_true``); the controllers were fed the measured outputs. Each row is a win, a tie
+(within the metric's resolution floor, metrics.resolution_floors: the rig's encoder and strain
+gauge; the same figures in simulation) or a loss per joint, a bound is met or missed; the
+headline counts them, ties as ties. Steady-state rows are evaluated for every window of
+metrics.WINDOWS_S. Every run's tracking is also scored against the command the user gave
+(the unshaped reference, ``against_command``). Writes into the output folder:
 
 * ``<run>.csv``: every connector, fmpy's CSV format;
 * ``fig3_tracking.png`` ... ``fig6_control_input.png``: the paper's Figs. 3-6;
 * ``metrics.json``: ``{"ftlm_version", "scenario", "controllers": {run: metrics}, "comparisons": [...],
-  "targets": [...], "all_targets_hold"}``; fixed-time entries also carry
+  "targets": [...], "all_targets_hold"}`` (a comparison: ``targets``, every row evaluated;
+  ``summary`` and ``paper_claims``, one verdict per claim and joint; ``counts``, ``headline``);
+  fixed-time entries also carry
   ``barrier_margin_law_min_rad`` = min over the run of k_b - |f1| with the law's own f1
   (``controller.f1_i``: the composite error for the variant, the hub error as written);
-  in scenarios on a shaped reference each entry also has ``against_command``: the tracking
-  metrics against the unshaped command (the cost of the shaper's delay); ``targets`` is the
-  first comparison's list;
+  every entry has ``against_command``: the tracking metrics against the unshaped command (the
+  cost of a shaper's delay; the same as the entry's own without a shaper) and ``shaper_delay_s``;
+  ``targets`` is the first comparison's rows;
 * ``metrics.md``: the same as tables (the paper's Table 2 layout first), beside the
-  paper's numbers, and one targets table per comparison.
+  paper's numbers, and one claims table per comparison.
 
 Each CSV is complete on disk before the next run starts, so a failure in a later run keeps
 the earlier ones.
@@ -50,9 +62,9 @@ from ftlm_io.atomic import check_folder, locked, write_text
 from ftlm_io.version import generation_tool, version
 
 from .. import paper
+from ftlm_analysis.claims import MET, PAPER_CLAIMS, as_claims, count, evaluate, headline, summarise
 from ftlm_analysis.figures import write_figures
-from ftlm_analysis.metrics import (KEYS, STEADY_STATE_BASES, WINDOWS_S, TIE, WIN, floor_of, outcome,
-                                   resolution_floors, run_metrics, window_key)
+from ftlm_analysis.metrics import KEYS, WIN, WINDOWS_S, resolution_floors, run_metrics, window_key
 
 
 @dataclass(frozen=True)
@@ -69,7 +81,7 @@ class Run:
 class Comparison:
     controller: str            # run name
     baseline: str              # run name
-    targets: str               # key of TARGETS
+    targets: str | None = None   # key of TARGETS: rows added to the paper's claims
 
 
 @dataclass(frozen=True)
@@ -87,7 +99,7 @@ def _degrees(value: float) -> float:
     return value * math.pi / 180.0
 
 
-# A reference no set was tuned on (issue 15: generalisation): other amplitudes (one larger, one
+# A reference no set was tuned on (generalisation): other amplitudes (one larger, one
 # smaller than the tuning reference's 15 / 10 deg) and another period (12 s instead of 10 s),
 # fixed before any run on it; two periods.
 GENERALISATION_REFERENCE = (("reference.amplitude_1", _degrees(20.0)), ("reference.amplitude_2", _degrees(5.0)),
@@ -131,10 +143,23 @@ def _variant_comparisons(targets: str) -> tuple:
             Comparison("fixed_time_as_written", "psf", targets))
 
 
-def _shaped_runs(shaped_set: str) -> dict:
-    return {"psf": Run("FTLM_PSF.ssp", shaped_set, "PSF (paper's gains), shaped reference"),
-            "fixed_time_as_written": Run("FTLM.ssp", shaped_set,
-                                         "fixed-time as written (paper's gains), shaped reference")}
+def _shaped_runs(clamped_hub_set: str, psf_loop_set: str) -> dict:
+    """Both controllers on references shaped two ways: for the clamped-hub modes (the loop of a
+    law that holds the hubs to the reference: the fixed-time law's) and for PSF's own linearised
+    closed loop (parameter_sets.psf_loop_shaper). ``psf`` and ``fixed_time_as_written`` get
+    the shaper of their own loop; the other two runs are the named variants on the other shaper."""
+    return {"psf": Run("FTLM_PSF.ssp", psf_loop_set, "PSF (paper's gains), shaper for PSF's own loop"),
+            "fixed_time_as_written": Run("FTLM.ssp", clamped_hub_set,
+                                         "fixed-time as written (paper's gains), clamped-hub shaper (its own loop)"),
+            "psf_clamped_hub_shaper": Run("FTLM_PSF.ssp", clamped_hub_set, "PSF (paper's gains), clamped-hub shaper"),
+            "fixed_time_as_written_psf_loop_shaper": Run("FTLM.ssp", psf_loop_set,
+                                                         "fixed-time as written (paper's gains), PSF-loop shaper")}
+
+
+# each on the shaper of its own loop first (the headline), then both on the same shaper
+_SHAPED_COMPARISONS = (Comparison("fixed_time_as_written", "psf"),
+                       Comparison("fixed_time_as_written", "psf_clamped_hub_shaper"),
+                       Comparison("fixed_time_as_written_psf_loop_shaper", "psf"))
 
 
 SCENARIOS: dict[str, Scenario] = {
@@ -162,47 +187,53 @@ SCENARIOS: dict[str, Scenario] = {
         _variant_comparisons("virtual-rig"), stop_time=GENERALISATION_STOP_S),
     "shaped": Scenario(
         "paper Section 4 simulation, both controllers on the input-shaped reference", "compare-shaped",
-        paper.SIMULATION, _shaped_runs("shaped"),
-        (Comparison("fixed_time_as_written", "psf", "paper"),)),
+        paper.SIMULATION, _shaped_runs("shaped", "shaped-psf-loop"), _SHAPED_COMPARISONS),
     "virtual-rig-shaped": Scenario(
         "paper Section 5 experiment on the virtual rig, both controllers on the input-shaped reference",
-        "compare-virtual-rig-shaped", paper.EXPERIMENT, _shaped_runs("virtual-rig-shaped"),
-        (Comparison("fixed_time_as_written", "psf", "paper"),)),
+        "compare-virtual-rig-shaped", paper.EXPERIMENT,
+        _shaped_runs("virtual-rig-shaped", "virtual-rig-shaped-psf-loop"), _SHAPED_COMPARISONS),
     "robust-shaped": Scenario(
         "paper Section 4 simulation, the fixed-time set that works in every importer (robust-shaped, FTLM.ssp's "
         "default) against PSF, both on the input-shaped reference", "compare-robust-shaped",
         paper.SIMULATION,
-        {**_shaped_runs("shaped"),
+        {**_shaped_runs("shaped", "shaped-psf-loop"),
          "fixed_time": Run("FTLM.ssp", "robust-shaped",
-                           "fixed-time + deflection feedback (robust-shaped), shaped reference")},
+                           "fixed-time + deflection feedback (robust-shaped), clamped-hub shaper")},
         (Comparison("fixed_time", "psf", "paper-simulation"),
-         Comparison("fixed_time_as_written", "psf", "paper-simulation")),
+         Comparison("fixed_time", "psf_clamped_hub_shaper", "paper-simulation"),
+         Comparison("fixed_time_as_written", "psf", "paper-simulation"),
+         Comparison("fixed_time_as_written", "psf_clamped_hub_shaper", "paper-simulation")),
         note="`robust-shaped` was tuned on other shaped references (ftlm/studies/robust_tuning.py), never on this one; "
              "under Jacobi coupling: `python -m ftlm.studies.robust_tuning score --set robust-shaped` (docs/ssp.md)."),
     "paper-decoupled": Scenario(
         "paper Section 4 simulation on a decoupled, light, stiff link 2 (h = 0, J2 = 0.0064, Ks2 = 6.9)",
         "compare-paper-decoupled", paper.SIMULATION,
         {**_variant_runs("paper-decoupled", "tuned-simulation", tuned_on="paper-decoupled"),
-         "psf_shaped": Run("FTLM_PSF.ssp", "paper-decoupled-shaped", "PSF (paper's gains), shaped reference"),
+         "psf_shaped": Run("FTLM_PSF.ssp", "paper-decoupled-shaped-psf-loop",
+                           "PSF (paper's gains), shaper for PSF's own loop"),
+         "psf_shaped_clamped_hub": Run("FTLM_PSF.ssp", "paper-decoupled-shaped", "PSF (paper's gains), clamped-hub shaper"),
          "fixed_time_as_written_shaped": Run("FTLM.ssp", "paper-decoupled-shaped",
-                                             "fixed-time as written (paper's gains), shaped reference")},
-        (Comparison("fixed_time_as_written", "psf", "paper"),
-         Comparison("fixed_time_as_written_shaped", "psf_shaped", "paper"),
-         Comparison("fixed_time", "psf", "paper"),
-         Comparison("fixed_time", "psf_feedback", "paper")),
+                                             "fixed-time as written (paper's gains), clamped-hub shaper (its own loop)")},
+        (Comparison("fixed_time_as_written", "psf"),
+         Comparison("fixed_time_as_written_shaped", "psf_shaped"),
+         Comparison("fixed_time_as_written_shaped", "psf_shaped_clamped_hub"),
+         Comparison("fixed_time", "psf"),
+         Comparison("fixed_time", "psf_feedback")),
         note="`fixed_time` / `psf_feedback`: the `tuned-simulation` controllers on this plant "
              "(tuned on the paper-simulation plant, not this one)."),
 }
 
-# target list name -> [(description, metrics key, kind, bound)]. Kinds, for the controller C
-# against the baseline B on each joint (d = the metric's resolution floor):
+# Rows a comparison adds to the paper's claims (ftlm_analysis.claims.PAPER_CLAIMS, scored for
+# every comparison): list name -> [(description, metrics key, kind, bound)]. Kinds, for the
+# controller C against the baseline B on each joint (d = the metric's resolution floor):
 #   "lower":   C < B - d (a win; within d is a tie and does not hold);
 #   "ratio<=": bound < 1 ("X % lower"): C / B <= bound and a win (C < B - d);
 #              bound >= 1 ("no higher", "<= 1.3 x"): C / B <= bound, or a tie;
 #   "margin>0": C's value > 0.
 # A steady-state key (metrics.STEADY_STATE_BASES) is evaluated for every window of WINDOWS_S.
 TARGETS = {
-    # issue 5's targets for the variant, plus max tracking error (issue 15: in every table)
+    # what the tuned sets were tuned to meet (docs/reproduction.md), and the search of
+    # ftlm/studies/robust_tuning.py scores: the tuning targets, not the paper's claims
     "paper-simulation": (
         ("max tracking error lower", "tracking_error_max_deg", "lower", None),
         ("steady-state tracking error >= 60 % lower", "tracking_error_steady_state_deg", "ratio<=", 0.4),
@@ -217,16 +248,28 @@ TARGETS = {
         ("steady-state tracking error >= 60 % lower", "tracking_error_steady_state_deg", "ratio<=", 0.4),
         ("steady-state vibration >= 30 % lower", "vibration_steady_state_deg", "ratio<=", 0.7),
     ),
-    # issue 15 item 2: the paper's four claim directions, its "comparable input", its barrier
-    "paper": (
-        ("max tracking error lower", "tracking_error_max_deg", "lower", None),
-        ("steady-state tracking error lower", "tracking_error_steady_state_deg", "lower", None),
-        ("max vibration lower", "vibration_max_deg", "lower", None),
-        ("vibration RMS lower", "vibration_rms_deg", "lower", None),
-        ("peak torque <= 1.3 x", "torque_peak_Nm", "ratio<=", 1.3),
-        ("abs(f1) < k_b at every step (the law's f1)", "barrier_margin_law_min_rad", "margin>0", 0.0),
-    ),
+    # the paper's claims themselves (the rows every comparison shows)
+    "paper": PAPER_CLAIMS,
 }
+# rows every comparison adds after the paper's claims: vibration RMS and settling (the paper's
+# "decay more rapidly", Sec. 4.2) and the law's own barrier (skipped where the run has no f1)
+COMMON_EXTRA = (
+    ("vibration RMS lower", "vibration_rms_deg", "lower", None, "Sec. 4.2 (decay)"),
+    ("vibration settling time (0.1 deg) lower", "vibration_settling_time_s", "lower", None, "Sec. 4.2 (decay)"),
+    ("abs(f1) < k_b at every step (the law's f1)", "barrier_margin_law_min_rad", "margin>0", 0.0, "Sec. 4.2"),
+)
+
+
+def comparison_rows(comparison: "Comparison") -> tuple:
+    """The claims a comparison scores: the paper's, the common extra rows, then its own list
+    (rows already present by description are not repeated)."""
+    rows, seen = [], set()
+    for row in (*PAPER_CLAIMS, *as_claims(COMMON_EXTRA),
+                *(as_claims(TARGETS[comparison.targets]) if comparison.targets else ())):
+        if row.text not in seen:
+            seen.add(row.text)
+            rows.append(row)
+    return tuple(rows)
 
 
 def add_arguments(parser) -> None:
@@ -259,7 +302,7 @@ def _run(args, out_dir, scenario) -> int:
         build_all(args.build_dir)
     stop_time = args.stop_time if args.stop_time is not None else scenario.stop_time
 
-    runs, metrics = {}, {}
+    runs, metrics, k_b_of, deadzone_of = {}, {}, {}, {}
     for name, spec in scenario.runs.items():
         ssp_path = args.build_dir / spec.ssp
         values = run_values(spec)
@@ -270,6 +313,9 @@ def _run(args, out_dir, scenario) -> int:
                           output=out_dir / f"{name}.csv", progress=not args.quiet)
         _say(args, str(result))
         values.update(result.parameters)   # what the master applied, where it reports it
+        k_b_of[name] = [float(values["controller.k_b_1"]), float(values["controller.k_b_2"])]
+        deadzone_of[name] = [(float(values.get(f"plant.b_l{j}", 0.0)), float(values.get(f"plant.b_r{j}", 0.0)))
+                             for j in (1, 2)]
         k_b = [float(values["controller.k_b_1"]), float(values["controller.k_b_2"])]
         runs[name] = load_run(result.output)
         metrics[name] = run_metrics(**_metric_inputs(runs[name]), k_b=k_b)
@@ -277,24 +323,14 @@ def _run(args, out_dir, scenario) -> int:
             law_f1 = runs[name]["law_f1"]
             metrics[name]["barrier_margin_law_min_rad"] = [
                 float(np.min(k_b[j] - np.abs(law_f1[j]))) for j in range(2)]
-        command = unshaped_command(values, runs[name]["time"])
-        if command is not None:
-            theta_cmd, dtheta_cmd, delays = command
-            against = run_metrics(runs[name]["time"], runs[name]["theta"], theta_cmd, dtheta_cmd,
-                                  runs[name]["alpha"], runs[name]["tau"], k_b=k_b)
-            metrics[name]["against_command"] = {k: v for k, v in against.items() if k.startswith("tracking_")}
-            metrics[name]["shaper_delay_s"] = list(delays)
+        metrics[name].update(against_command(values, runs[name], k_b))
         metrics[name]["parameter_set"] = spec.parameter_set
         metrics[name]["overrides"] = {k: v for k, v in spec.overrides}
         metrics[name]["label"] = spec.label
 
     step = args.step_size if args.step_size is not None else result.step_size
     floors = resolution_floors(step_size=step)
-    comparisons = [{"controller": c.controller, "baseline": c.baseline, "targets_list": c.targets,
-                    "targets": evaluate_targets(c.targets, metrics, c.controller, c.baseline, floors)}
-                   for c in scenario.comparisons]
-    for c in comparisons:
-        c["all_hold"] = all(all(t["holds"]) for t in c["targets"])
+    comparisons = [score_comparison(c, metrics, floors) for c in scenario.comparisons]
     document = {"ftlm_version": version(), "scenario": args.scenario, "title": scenario.title, "floors": floors,
                 "windows_s": list(WINDOWS_S), "controllers": metrics, "comparisons": comparisons,
                 "targets": comparisons[0]["targets"], "all_targets_hold": comparisons[0]["all_hold"]}
@@ -303,14 +339,45 @@ def _run(args, out_dir, scenario) -> int:
                + "\n" + "\n".join(targets_table(c, scenario) for c in comparisons)
                + f"\nWritten by {generation_tool()}.\n")
     figures = write_figures(runs, out_dir, f" ({args.scenario})",
-                            labels={name: spec.label for name, spec in scenario.runs.items()})
+                            labels={name: spec.label for name, spec in scenario.runs.items()},
+                            k_b=k_b_of, deadzone=deadzone_of,
+                            sets={name: spec.parameter_set for name, spec in scenario.runs.items()})
     _say(args, f"wrote {out_dir / 'metrics.json'}, {out_dir / 'metrics.md'} and {len(figures)} figures")
     for c in comparisons:
-        failed = [t["target"] + (f" ({t['window_s']:g} s)" if t.get("window_s") else "")
-                  for t in c["targets"] if not all(t["holds"])]
-        _say(args, f"targets {c['controller']} vs {c['baseline']}: "
-                   + ("all hold" if not failed else "not holding: " + "; ".join(failed)))
+        _say(args, f"paper's claims, {c['controller']} vs {c['baseline']}: {c['headline']}")
+        lost = [f"{r['target']} ({' / '.join(r['verdict'])})" for r in c["summary"] if r["verdict"] != [WIN, WIN]
+                and r["verdict"] != [MET, MET]]
+        if lost:
+            _say(args, "  not won on both joints: " + "; ".join(lost))
     return 0
+
+
+def score_comparison(c: Comparison, metrics: dict, floors: dict) -> dict:
+    """One comparison of a scenario: every row of :func:`comparison_rows` evaluated
+    (ftlm_analysis.claims), the per-claim summary (windows folded) and its counts."""
+    targets = evaluate(comparison_rows(c), metrics, c.controller, c.baseline, floors)
+    paper_texts = {claim.text for claim in PAPER_CLAIMS}
+    summary = summarise(targets)
+    paper_rows = [r for r in summary if r["target"] in paper_texts]
+    return {"controller": c.controller, "baseline": c.baseline, "targets_list": c.targets,
+            "targets": targets, "summary": summary, "paper_claims": paper_rows,
+            "counts": count(paper_rows), "headline": headline(paper_rows),
+            "all_hold": all(all(t["holds"]) for t in targets)}
+
+
+def against_command(values: dict, run: dict, k_b) -> dict:
+    """``against_command``: the tracking metrics of a run against the command the user gave
+    (the reference with its shapers off; the reference itself when it is not shaped), the time
+    to come within 0.5 deg after each edge of that command (``tracking_settling_time_s``, the
+    worst edge) and ``shaper_delay_s`` (0 without a shaper)."""
+    command = unshaped_command(values, run["time"])
+    if command is None:
+        theta_cmd, dtheta_cmd, delays = run["theta_ref"], run["dtheta_ref"], (0.0, 0.0)
+    else:
+        theta_cmd, dtheta_cmd, delays = command
+    against = run_metrics(run["time"], run["theta"], theta_cmd, dtheta_cmd, run["alpha"], run["tau"], k_b=k_b)
+    return {"against_command": {k: v for k, v in against.items() if k.startswith("tracking_")},
+            "shaper_delay_s": [float(d) for d in delays]}
 
 
 def run_values(spec: Run) -> dict:
@@ -385,8 +452,9 @@ TABLE2 = (  # (column, metrics key): the paper's Table 2 columns, and max vibrat
     ("tracking error max", "tracking_error_max_deg"),
     ("tracking error steady state (2 s)", "tracking_error_steady_state_deg"),
     ("vibration max", "vibration_max_deg"),
-    ("vibration peak-to-peak", "vibration_peak_to_peak_deg"),
+    ("vibration peak-to-peak in steady state (2 s)", "vibration_steady_state_peak_to_peak_deg"),
     ("vibration steady state (2 s)", "vibration_steady_state_deg"),
+    ("vibration peak-to-peak over the run", "vibration_peak_to_peak_deg"),
 )
 
 
@@ -416,7 +484,7 @@ def metrics_table(scenario_name: str, scenario: Scenario, metrics: dict, floors:
                      f"`{metrics[name]['parameter_set']}`{over}")
     if scenario.note:
         lines += ["", scenario.note]
-    lines += ["", "| method | " + " | ".join(column for column, _ in TABLE2) + " |",
+    lines += ["", "Values in deg.", "", "| method | " + " | ".join(column for column, _ in TABLE2) + " |",
               "|---|" + "---|" * len(TABLE2)]
     for name in names:
         lines.append(f"| {name} (ours) | " + " | ".join(
@@ -424,20 +492,21 @@ def metrics_table(scenario_name: str, scenario: Scenario, metrics: dict, floors:
     for name, label in (("psf", "PSF"), ("fixed_time", "fixed-time")):
         lines.append(f"| {label} (paper) | " + " | ".join(
             _pair_claim(scenario.claims, name, key) for _, key in TABLE2) + " |")
-    if any("against_command" in metrics[n] for n in names):
-        lines += ["", "## Tracking against the unshaped command (the cost of the shaper's delay)", "",
-                  "Shaper delay (last impulse): " + ", ".join(
-                      f"`{n}` {metrics[n]['shaper_delay_s'][0]:.3f} / {metrics[n]['shaper_delay_s'][1]:.3f} s"
-                      for n in names if "shaper_delay_s" in metrics[n]) + ".", "",
-                  "| run | tracking error max | ss 1 s | ss 2 s | ss 3 s | ss 4 s | settling (0.5 deg) [s] |",
-                  "|---|---|---|---|---|---|---|"]
-        for n in names:
-            if "against_command" not in metrics[n]:
-                continue
-            a = metrics[n]["against_command"]
-            cells = [a["tracking_error_max_deg"]] + [
-                a[window_key("tracking_error_steady_state_deg", w)] for w in WINDOWS_S] + [a["tracking_settling_time_s"]]
-            lines.append(f"| {n} | " + " | ".join(f"{_fmt(c[0])} / {_fmt(c[1])}" for c in cells) + " |")
+    lines += ["", "## Tracking against the command the user gave (the unshaped reference)", "",
+              "The errors above are against the reference the controllers were fed; a shaped reference "
+              "lags the command by the shaper's delay, so here the same runs against the command itself "
+              "(identical where the reference is not shaped). Within 0.5 deg: the time after each edge of "
+              "the command until |theta - theta_cmd| stays within 0.5 deg, the worst edge.", "",
+              "| run | shaper delay [s] | max error [deg] | ss 1 s [deg] | ss 2 s [deg] | ss 3 s [deg] | ss 4 s [deg] "
+              "| within 0.5 deg after each edge [s] |",
+              "|---|---|---|---|---|---|---|---|"]
+    for n in names:
+        a = metrics[n]["against_command"]
+        cells = [metrics[n]["shaper_delay_s"], a["tracking_error_max_deg"]] + [
+            a[window_key("tracking_error_steady_state_deg", w)] for w in WINDOWS_S] + [a["tracking_settling_time_s"]]
+        lines.append(f"| {n} | " + " | ".join(f"{_fmt(c[0])} / {_fmt(c[1])}" for c in cells) + " |")
+    lines.append(f"| fixed-time (paper) | 0 / 0 | {_pair_claim(scenario.claims, 'fixed_time', 'tracking_error_max_deg')} "
+                 f"| | {_pair_claim(scenario.claims, 'fixed_time', 'tracking_error_steady_state_deg')} | | | |")
     lines += [
         "",
         "## All metrics",
@@ -457,74 +526,45 @@ def metrics_table(scenario_name: str, scenario: Scenario, metrics: dict, floors:
 
 def evaluate_targets(targets: str, metrics: dict, controller: str = "fixed_time", baseline: str = "psf",
                      floors: dict | None = None) -> list[dict]:
-    """The targets of list ``targets`` (TARGETS) for ``controller`` against ``baseline``.
-
-    One entry per target, and per steady-state window for a steady-state key: the values of
-    both runs, ratio, floor, outcome (win / tie / loss, metrics.outcome) and whether it holds
-    (see TARGETS for the kinds). ``floors``: metrics.resolution_floors() by default."""
-    floors = floors if floors is not None else resolution_floors()
-    out = []
-    for text, key, kind, bound in TARGETS[targets]:
-        keys = ([(key, None)] + [(window_key(key, w), w) for w in WINDOWS_S]
-                if key in STEADY_STATE_BASES else [(key, None)])
-        for k, window in keys:
-            if key in STEADY_STATE_BASES and window is None:
-                continue   # the 2 s main key is the 2 s window's: evaluated there
-            ours = metrics[controller].get(k)
-            if ours is None:
-                continue
-            entry = {"target": text, "metric": k, "kind": kind, "bound": bound, "window_s": window,
-                     "controller": controller, "baseline": baseline, "values": list(ours)}
-            if kind == "margin>0":
-                entry["holds"] = [v > bound for v in ours]
-                out.append(_finite(entry))
-                continue
-            theirs = metrics[baseline][k]
-            joint_floors = [floor_of(k, floors, j) for j in range(2)]
-            results = [outcome(ours[j], theirs[j], joint_floors[j]) for j in range(2)]
-            ratios = [ours[j] / theirs[j] if theirs[j] else math.inf for j in range(2)]
-            if kind == "lower":
-                holds = [r == WIN for r in results]
-            elif kind == "ratio<=":
-                # "X % lower" (bound < 1) needs a win; "no higher" (bound >= 1) is also met by a tie
-                holds = [(ratios[j] <= bound and results[j] == WIN) if bound < 1.0
-                         else (ratios[j] <= bound or results[j] == TIE) for j in range(2)]
-            else:
-                raise ValueError(f"target {text!r}: unknown kind {kind!r}")
-            entry.update(baseline_values=list(theirs), ratio=ratios, floor=joint_floors,
-                         outcome=results, holds=holds)
-            out.append(_finite(entry))
-    return out
-
-
-def _finite(entry: dict) -> dict:
-    """JSON has no inf / NaN: 1e300 for an infinite ratio, None for NaN."""
-    for name in ("values", "baseline_values", "ratio"):
-        if name in entry:
-            entry[name] = [None if isinstance(v, float) and math.isnan(v)
-                           else (math.copysign(1e300, v) if isinstance(v, float) and math.isinf(v) else v)
-                           for v in entry[name]]
-    return entry
+    """The rows of list ``targets`` (TARGETS) for ``controller`` against ``baseline``:
+    ftlm_analysis.claims.evaluate (values, ratio, floor, outcome, verdict, holds per joint, one
+    entry per window for a steady-state key). ``floors``: metrics.resolution_floors() by default."""
+    return evaluate(TARGETS[targets], metrics, controller, baseline, floors)
 
 
 def targets_table(comparison: dict, scenario: Scenario) -> str:
+    """Markdown: the comparison's headline, one summary row per claim (windows folded), then
+    every row with its values, floor and verdict per joint."""
     c, b = comparison["controller"], comparison["baseline"]
-    lines = [f"## Targets: `{c}` against `{b}` ({'all hold' if comparison['all_hold'] else 'NOT all hold'})",
-             "", f"`{c}`: {scenario.runs[c].label}; `{b}`: {scenario.runs[b].label}.", "",
-             "| target | window | ours | theirs | ratio | floor | outcome | bound | holds |",
-             "|---|---|---|---|---|---|---|---|---|"]
+    pair = lambda values: " / ".join(_fmt(v) for v in values)
+    lines = [f"## Claims: `{c}` against `{b}`", "",
+             f"`{c}`: {scenario.runs[c].label}; `{b}`: {scenario.runs[b].label}.", "",
+             f"The paper's claims (ftlm_analysis/claims.py): **{comparison['headline']}**. A tie: the "
+             "difference is within the resolution floor, neither reproduced nor refuted.", "",
+             "| claim | source | verdict (link 1 / link 2) |", "|---|---|---|"]
+    for row in comparison["summary"]:
+        lines.append(f"| {row['target']} | {row['source']} | {' / '.join(row['verdict'])} |")
+    lines += ["", "| claim | window | ours | theirs | ratio | floor | verdict |",
+              "|---|---|---|---|---|---|---|"]
     for t in comparison["targets"]:
         window = f"{t['window_s']:g} s" if t.get("window_s") else ""
-        pair = lambda values: " / ".join(_fmt(v) for v in values)
+        unit = _unit(t["metric"])
         if t["kind"] == "margin>0":
-            lines.append(f"| {t['target']} | {window} | {pair(t['values'])} | | | | | margin [rad] > 0 | "
-                         f"{' / '.join('yes' if h else 'NO' for h in t['holds'])} |")
+            lines.append(f"| {t['target']} | {window} | {pair(t['values'])} [{unit}] | | | | "
+                         f"{' / '.join(t['verdict'])} |")
             continue
-        bound = f"ratio <= {t['bound']:g}" if t["kind"] == "ratio<=" else "a win"
-        lines.append(f"| {t['target']} | {window} | {pair(t['values'])} | {pair(t['baseline_values'])} | "
-                     f"{pair(t['ratio'])} | {pair(t['floor'])} | {' / '.join(t['outcome'])} | {bound} | "
-                     f"{' / '.join('yes' if h else 'NO' for h in t['holds'])} |")
+        bound = f" (bound {t['bound']:g} x)" if t["kind"] == "ratio<=" else ""
+        lines.append(f"| {t['target']}{bound} | {window} | {pair(t['values'])} [{unit}] | "
+                     f"{pair(t['baseline_values'])} [{unit}] | {pair(t['ratio'])} | {pair(t['floor'])} [{unit}] | "
+                     f"{' / '.join(t['verdict'])} |")
     return "\n".join(lines) + "\n"
+
+
+def _unit(key: str) -> str:
+    for suffix, unit in (("_deg", "deg"), ("_rad", "rad"), ("_Nm", "N m"), ("_s", "s")):
+        if key.endswith(suffix):
+            return unit
+    return "N^2 m^2 s" if key == "control_energy" else "1"
 
 
 def _pair_claim(claims, controller, key):

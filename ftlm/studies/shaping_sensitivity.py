@@ -10,8 +10,8 @@ as written) and ``FTLM_PSF.ssp`` (PSF), both with the parameter set (``shaped`` 
 * the plant off: Ks1, Ks2 times 0.8 and 1.2, a payload of 0.05 and 0.1 kg at the tip of
   link 2 (``PLANT_CASES``), the shaper kept at the set's (nominal) modes.
 
-Each case's pair is scored on the targets of ``ftlm compare``'s shaped scenarios
-(ftlm.studies.compare.TARGETS["paper"], with the same windows, floors and rules). The barrier target
+Each case's pair is scored on the rows every ``ftlm compare`` comparison scores (the paper's
+claims, ftlm_analysis.claims, and compare.COMMON_EXTRA; the same windows, floors and rules). The barrier target
 uses ``barrier_margin_min_rad`` (the hub error of the true state): for the law as written the
 law's f1 is the hub error, and on the rig the two differ by at most the encoder's resolution.
 A run that fails (the barrier guard stops it) fails every target of its case. Writes into the
@@ -100,11 +100,19 @@ def _metrics(row: dict) -> dict:
     return m
 
 
+def scored_rows() -> tuple:
+    """The rows every ``ftlm compare`` comparison scores (the paper's claims and the common extra
+    rows: compare.comparison_rows)."""
+    from .compare import Comparison, comparison_rows
+
+    return comparison_rows(Comparison("fixed_time_as_written", "psf"))
+
+
 def score(rows: list[dict], spec: SweepSpec) -> list[dict]:
     """Per case: the targets of the shaped scenarios for the law as written against PSF."""
     from ftlm_analysis.metrics import resolution_floors
 
-    from .compare import evaluate_targets
+    from ftlm_analysis.claims import evaluate
 
     floors = resolution_floors(step_size=spec.step_size)
     out = []
@@ -119,7 +127,7 @@ def score(rows: list[dict], spec: SweepSpec) -> list[dict]:
                          problem="; ".join(failed + [f"{c}: no run" for c in missing]))
         else:
             metrics = {"fixed_time_as_written": _metrics(pair[CONTROLLER]), "psf": _metrics(pair[BASELINE])}
-            targets = evaluate_targets("paper", metrics, "fixed_time_as_written", "psf", floors)
+            targets = evaluate(scored_rows(), metrics, "fixed_time_as_written", "psf", floors)
             entry.update(targets=targets, all_hold=all(all(t["holds"]) for t in targets))
         out.append(entry)
     return out
@@ -127,10 +135,8 @@ def score(rows: list[dict], spec: SweepSpec) -> list[dict]:
 
 def _rows_of_table(scored: list[dict]):
     """(target label, [(case, holds both joints, worst text)]) rows, steady-state windows folded."""
-    from .compare import TARGETS
-
     rows = []
-    for text, key, kind, bound in TARGETS["paper"]:
+    for text, key, kind, bound, *_ in scored_rows():
         cells = []
         for entry in scored:
             mine = [t for t in entry["targets"] if t["target"] == text]
