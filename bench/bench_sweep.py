@@ -14,7 +14,7 @@ fixed part more than the throughput. Before and after each measurement the 1-min
 other processes are printed, so a loaded machine shows in the report; ``--wait-idle S``
 waits, before each measurement, up to S seconds for the CPUs to be less than 15 % busy (and
 says whether they were). With ``--repeat``, the worker counts are interleaved (1, 2, 1, 2).
-The targets of issue 17 (>= 300 runs of 20 s per minute on 2 workers, 2 workers >= 1.8x
+The targets (>= 300 runs of 20 s per minute on 2 workers, 2 workers >= 1.8x
 one) are printed with the measured values at the end.
 """
 from __future__ import annotations
@@ -119,7 +119,7 @@ def main(argv=None):
     if 1 in results and 2 in results:
         print(f"speed-up 2 vs 1 workers: {results[2] / results[1]:.2f}x end to end, "
               f"{steadies[2] / steadies[1]:.2f}x after start-up")
-    print("targets (issue 17):")
+    print("targets:")
     if 2 in results:
         r = results[2]
         print(f"  2 workers >= {TARGET_RUNS_PER_MIN:g} runs of {args.stop_time:g} s per minute: {r:.1f} "

@@ -31,7 +31,7 @@ Wall times cover the whole call a user makes from Python with the modules import
 (opening the SSP and loading the FMUs included); "stepping" is what the tool lets us
 separate (for ``ftlm run``: SimulationResult.wall_time, initialization, the loop and the
 result file). The 1-minute load average is recorded before every measurement: the machine
-may be shared. Targets (issue 17) are checked and listed; nothing here fails on a missed
+may be shared. Targets are checked and listed; nothing here fails on a missed
 target: speed is reported, not asserted.
 """
 
@@ -87,8 +87,8 @@ TARGETS = {
     "native_fmpy_over_ftlm_run_memory": "> 1 (the same, ftlm run in memory: fmpy records in memory too)",
     "native_controller_sample_median_us": "<= 10 us (FixedTimeControllerNative: setReal, getReal of the torque, "
                                           "doStep through fmpy)",
-    "pythonfmu_realtime_factor": ">= 10 (issue 8: FTLM.ssp, ftlm run with the CSV, 20 s in <= 2 s wall)",
-    "pythonfmu_fmpy_over_ftlm_run": ">= 2 (issue 8: FTLM.ssp, fmpy simulate_ssp / ftlm run, same span)",
+    "pythonfmu_realtime_factor": ">= 10 (FTLM.ssp, ftlm run with the CSV, 20 s in <= 2 s wall)",
+    "pythonfmu_fmpy_over_ftlm_run": ">= 2 (FTLM.ssp, fmpy simulate_ssp / ftlm run, same span)",
 }
 
 
@@ -900,7 +900,7 @@ def markdown(res) -> str:
             lines.append(f"| {sr.get('label', system)} | {comp} | {e['model']} | {e['calls']} | "
                          f"{e['step_mean_us']:.2f} | {mp('setReal')} | {mp('getReal')} | {mp('doStep')} | "
                          f"{mp('sample')} | {_load_range(e.get('load_1min'))} |")
-    lines += ["", "Targets (issue 17; the last two from issue 8):", "",
+    lines += ["", "Targets (the last two: the pythonfmu FTLM.ssp's speed):", "",
               "| target | limit | measured | holds | load |", "|---|---|---:|---|---:|"]
     for t in res["targets"]:
         ok = {True: "yes", False: "**no**", None: t.get("note") or "not measured"}[t["ok"]]

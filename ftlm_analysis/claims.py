@@ -19,7 +19,8 @@ sensor of the rig could tell the two apart: the claim is neither reproduced nor 
 steady-state claim is evaluated in every window of metrics.WINDOWS_S (the paper does not say
 how long its steady state is); summarised over the windows it is a win only if it wins in every
 window, a loss if it loses in any, else a tie. A bound (``ratio<=`` with bound >= 1,
-``margin>0``) is ``met`` or ``missed``. A comparison may add rows (``extra``), never drop one.
+``margin>0``) is ``met`` or ``missed``. Where neither run has a value (a steady state on a
+reference that never rests, e.g. a sine) the row is ``n/a``, counted apart. A comparison may add rows (``extra``), never drop one.
 """
 from __future__ import annotations
 
@@ -29,6 +30,7 @@ from typing import NamedTuple
 from .metrics import LOSS, STEADY_STATE_BASES, TIE, WIN, WINDOWS_S, floor_of, outcome, resolution_floors, window_key
 
 MET, MISSED = "met", "missed"
+NOT_APPLICABLE = "n/a"   # neither run has the metric (a steady state on a reference that never rests)
 
 
 class Claim(NamedTuple):
@@ -81,6 +83,10 @@ def evaluate(claims, metrics: dict, controller: str, baseline: str, floors: dict
                 out.append(_finite(entry))
                 continue
             theirs = metrics[baseline][k]
+            if not any(_finite_number(v) for v in (*ours, *theirs)):
+                entry.update(baseline_values=list(theirs), holds=[False, False], verdict=[NOT_APPLICABLE] * 2)
+                out.append(_finite(entry))
+                continue
             joint_floors = [floor_of(k, floors, j) for j in range(2)]
             results = [outcome(ours[j], theirs[j], joint_floors[j]) for j in range(2)]
             ratios = [ours[j] / theirs[j] if theirs[j] else math.inf for j in range(2)]
@@ -116,7 +122,14 @@ def summarise(entries: list[dict]) -> list[dict]:
     return list(rows.values())
 
 
+def _finite_number(value) -> bool:
+    return isinstance(value, (int, float)) and math.isfinite(value)
+
+
 def _fold(verdicts: list[str]) -> str:
+    verdicts = [v for v in verdicts if v != NOT_APPLICABLE] or [NOT_APPLICABLE]
+    if verdicts == [NOT_APPLICABLE]:
+        return NOT_APPLICABLE
     if all(v in (MET, MISSED) for v in verdicts):
         return MET if all(v == MET for v in verdicts) else MISSED
     if all(v == WIN for v in verdicts):
@@ -127,7 +140,7 @@ def _fold(verdicts: list[str]) -> str:
 def count(rows: list[dict]) -> dict[str, int]:
     """Per-joint cells of the summary rows: how many wins, ties, losses (comparative claims) and
     bounds met / missed. A tie is counted as a tie, never as a win."""
-    counts = {WIN: 0, TIE: 0, LOSS: 0, MET: 0, MISSED: 0}
+    counts = {WIN: 0, TIE: 0, LOSS: 0, MET: 0, MISSED: 0, NOT_APPLICABLE: 0}
     for row in rows:
         for v in row["verdict"]:
             counts[v] += 1
@@ -136,7 +149,8 @@ def count(rows: list[dict]) -> dict[str, int]:
 
 def headline(rows: list[dict]) -> str:
     c = count(rows)
-    return (f"{c[WIN]} wins, {c[TIE]} ties (within the resolution floor), {c[LOSS]} losses; "
+    na = f", {c[NOT_APPLICABLE]} not applicable" if c[NOT_APPLICABLE] else ""
+    return (f"{c[WIN]} wins, {c[TIE]} ties (within the resolution floor), {c[LOSS]} losses{na}; "
             f"bounds {c[MET]} met, {c[MISSED]} missed (per joint)")
 
 

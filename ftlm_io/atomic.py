@@ -1,4 +1,4 @@
-"""Safe result files: one mechanism for every file ``ftlm`` writes (issues 9 and 16).
+"""Safe result files: one mechanism for every file ``ftlm`` writes.
 
 What users of ``rsync`` or ``sqlite`` expect of a tool that writes files:
 

@@ -1,4 +1,4 @@
-"""SIGTERM handled like Ctrl-C (issue 16): a ``kill`` of ``ftlm`` cleans up as Ctrl-C does.
+"""SIGTERM handled like Ctrl-C: a ``kill`` of ``ftlm`` cleans up as Ctrl-C does.
 
 :func:`terminate_as_interrupt` makes SIGTERM raise :class:`Terminated`, a
 ``KeyboardInterrupt``, so every ``finally``/``except KeyboardInterrupt`` that

@@ -1,4 +1,4 @@
-"""Values for FMU variables: exactly the value given, or one error line (issue 16).
+"""Values for FMU variables: exactly the value given, or one error line.
 
 Every value that reaches an FMU variable (SSD bindings, ``.ssv`` parameter sets,
 ``--set``, sweep values) goes through :func:`fit_value`. Nothing is coerced

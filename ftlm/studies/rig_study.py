@@ -9,7 +9,7 @@
 simulation's retuning on the rig plant, the previous ``tuned-virtual-rig``) with one part
 of the rig's realism switched off at a time, both on the same modified plant.
 ``robustness``: ``tuned-virtual-rig`` against PSF on other noise seeds, noise levels,
-deadzone readings and with Coulomb friction; prints the issue's ratios FT / PSF.
+deadzone readings and with Coulomb friction; prints the ratios FT / PSF of the tuning targets.
 ``simulation``: the law as written (set ``paper-simulation``) with one change at a time,
 on the paper-simulation plant: why its links ring (the first table of docs/reproduction.md).
 ``window``: what the fixed-time command does in the steady-state window [8, 10] s of a

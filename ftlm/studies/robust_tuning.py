@@ -1,4 +1,4 @@
-"""How the ``robust-simulation`` and ``robust-shaped`` parameter sets were found (issue 14): one
+"""How the ``robust-simulation`` and ``robust-shaped`` parameter sets were found: one
 search, parameterised (``SEARCHES``), that never sees the paper's reference.
 
     .venv/bin/python -m ftlm.studies.robust_tuning search [--for robust-simulation | robust-shaped] [--seed 1]
@@ -21,7 +21,7 @@ paper's Section 4.1 gains (``paper-simulation``) with the law fed the composite 
 plain tuning references, cases ``CASES`` (GS 1 ms, Jacobi 1 and 2 ms), cost on
 ``SEARCH_TARGETS``. Result (seed 1): J = 1.001, shipped as ``robust-simulation``.
 
-``search --for robust-shaped`` (issue 14 item 3; 0 random draws, ``SHAPED_ITERATIONS`` ES
+``search --for robust-shaped`` (0 random draws, ``SHAPED_ITERATIONS`` ES
 steps): from ``robust-simulation``'s values, on the SHAPED tuning references (each passed
 through the shaper ``parameter_sets.matching_shaper`` matches to the plant, the one of the
 ``shaped`` set; PSF on the same shaped reference), cases ``SHAPED_CASES`` (GS and Jacobi at 1
@@ -69,7 +69,7 @@ from ftlm_analysis.closed_loop import simulate
 from ftlm_analysis.metrics import run_metrics
 
 DEG = math.pi / 180.0
-#: the targets the search scored: issue 5's paper-simulation targets of ftlm compare as they were
+#: the targets the search scored: the paper-simulation tuning targets of ftlm compare as they were
 #: when it ran (ratio to PSF, 2 s steady-state window); ``score`` uses ftlm compare's current ones
 SEARCH_TARGETS = (
     ("tracking_error_steady_state_deg", "ratio<=", 0.4),
@@ -230,7 +230,7 @@ class Search:
 SEARCHES = {
     # the 2 s window, no floors, no max tracking error: SEARCH_TARGETS
     "robust-simulation": Search("paper-simulation", False, False, CASES, 250, 400),
-    # issue 14 item 3: the shaped reference, ftlm compare's current targets, both couplings at 1 and 2 ms
+    # the shaped reference, ftlm compare's current targets, both couplings at 1 and 2 ms
     "robust-shaped": Search("robust-simulation", True, True, SHAPED_CASES, 0, SHAPED_ITERATIONS),
 }
 
