@@ -1,0 +1,189 @@
+"""Every generated section of README.md and docs/*.md, from recorded runs: the one command that
+regenerates them.
+
+    .venv/bin/python -m ftlm.studies.doc_sections --run     # rerun everything, record, rewrite the sections
+    .venv/bin/python -m ftlm.studies.doc_sections           # rewrite the sections from the records
+    .venv/bin/python -m ftlm.studies.doc_sections --check   # exit 1 if a section differs from its record
+
+``--run``: ``ftlm compare --scenario X`` for every scenario (through our master, the FMUs of
+``--build-dir``), recorded in docs/generated/compare.json (the metrics the claims read, per
+run), and the generalisation study (ftlm.studies.generalisation) in
+docs/generated/generalisation.json; several minutes on 2 cores. The sections are rendered from
+the records alone, so a test can check, cheaply, that each document says what its record says
+and that a rerun of part of a record gives the same floats.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from ftlm_io.atomic import write_text
+from ftlm_io.doc_sections import replace_section, section
+from ftlm_io.errors import FtlmError
+
+ROOT = Path(__file__).resolve().parents[2]
+COMPARE_RECORD = ROOT / "docs" / "generated" / "compare.json"
+COMMAND = "python -m ftlm.studies.doc_sections"
+
+
+def _record_keys() -> list[str]:
+    from .generalisation import _metric_keys
+
+    return _metric_keys()
+
+
+def record_compare(documents: dict) -> dict:
+    """The compare record from each scenario's metrics.json document."""
+    keys = set(_record_keys())
+    out = {}
+    for name, d in documents.items():
+        out[name] = {
+            "title": d["title"], "floors": d["floors"],
+            "runs": {run: {"label": m["label"], "parameter_set": m["parameter_set"],
+                           "metrics": {k: v for k, v in m.items() if k in keys},
+                           "against_command": m["against_command"], "shaper_delay_s": m["shaper_delay_s"]}
+                     for run, m in d["controllers"].items()},
+            "comparisons": [{"controller": c["controller"], "baseline": c["baseline"],
+                             "targets_list": c["targets_list"]} for c in d["comparisons"]]}
+    return out
+
+
+def _scored(scenario: dict, comparison: dict) -> dict:
+    from ftlm_analysis.claims import PAPER_CLAIMS, count, evaluate, headline, summarise
+
+    from .compare import Comparison, comparison_rows
+
+    c = Comparison(comparison["controller"], comparison["baseline"], comparison["targets_list"])
+    metrics = {run: {k: [float("nan") if v is None else v for v in vs] for k, vs in r["metrics"].items()}
+               for run, r in scenario["runs"].items()}
+    summary = summarise(evaluate(comparison_rows(c), metrics, c.controller, c.baseline, scenario["floors"]))
+    paper = [r for r in summary if r["target"] in {x.text for x in PAPER_CLAIMS}]
+    return {"summary": summary, "paper": paper, "counts": count(paper), "headline": headline(paper)}
+
+
+def render_claims(record: dict) -> str:
+    """Markdown: per scenario and comparison, the paper's claims' verdicts and the headline."""
+    from ftlm_analysis.claims import PAPER_CLAIMS
+
+    texts = [c.text for c in PAPER_CLAIMS]
+    short = ["max track", "max vib", "track p-p", "ss track", "ss vib", "ss vib p-p", "torque <= 1.25x", "hub in k_b"]
+    lines = ["Verdict per claim, link 1 / link 2: W win, T tie (the difference is within the resolution floor: "
+             "0.00088 / 0.0018 deg tracking, 0.05 deg vibration), L loss; bounds: ok / MISSED. Steady-state "
+             "claims fold the 1-4 s windows (a win only if won in all). Claims: ftlm_analysis/claims.py; "
+             "full tables: `ftlm compare --scenario X` (metrics.md).", "",
+             "| scenario | controller vs baseline | " + " | ".join(short) + " | wins / ties / losses |",
+             "|---|---|" + "---|" * (len(short) + 1)]
+    letter = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
+    for name, scenario in record.items():
+        for comparison in scenario["comparisons"]:
+            scored = _scored(scenario, comparison)
+            verdicts = {r["target"]: r["verdict"] for r in scored["paper"]}
+            c = scored["counts"]
+            lines.append(f"| `{name}` | `{comparison['controller']}` vs `{comparison['baseline']}` | "
+                         + " | ".join("/".join(letter[v] for v in verdicts[t]) for t in texts)
+                         + f" | {c['win']} / {c['tie']} / {c['loss']} |")
+    return "\n".join(lines) + "\n"
+
+
+def render_against_command(record: dict) -> str:
+    """Markdown: every run's tracking against the command the user gave (the unshaped reference)."""
+    from ftlm_analysis.metrics import window_key
+
+    f = lambda pair: " / ".join(f"{v:.3g}" for v in pair)
+    lines = ["Against the command (the reference with its shaper off): max error, steady-state error (2 s "
+             "window), and the time after each edge until the error stays within 0.5 deg (worst edge); "
+             "deg and s, joint 1 / joint 2. The paper's fixed-time law: max 2.1 / 0.7 deg (Sec. 4.2 "
+             "simulation), 11.56 / 0.71 deg (Table 2 experiment).", "",
+             "| scenario | run | shaper delay [s] | max error [deg] | ss error 2 s [deg] | within 0.5 deg after [s] |",
+             "|---|---|---|---|---|---|"]
+    for name, scenario in record.items():
+        for run, r in scenario["runs"].items():
+            a = r["against_command"]
+            lines.append(f"| `{name}` | `{run}` | {f(r['shaper_delay_s'])} | {f(a['tracking_error_max_deg'])} | "
+                         f"{f(a[window_key('tracking_error_steady_state_deg', 2.0)])} | "
+                         f"{f(a['tracking_settling_time_s'])} |")
+    return "\n".join(lines) + "\n"
+
+
+def sections() -> dict:
+    """(document, section name) -> rendered text, from the records."""
+    from .generalisation import RECORD, render
+
+    compare = json.loads(COMPARE_RECORD.read_text())
+    generalisation = json.loads(RECORD.read_text())
+    claims = render_claims(compare)
+    return {("docs/reproduction.md", "claims"): claims,
+            ("README.md", "claims"): claims,
+            ("docs/reproduction.md", "against-command"): render_against_command(compare),
+            ("docs/reproduction.md", "generalisation"): render(generalisation)}
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0])
+    parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation"),
+                        help="rerun first: every scenario and the generalisation study (all), or one of them")
+    parser.add_argument("--check", action="store_true", help="only compare; exit 1 if a section is stale")
+    parser.add_argument("--scenarios", default=None,
+                        help="with --run compare: only these scenarios (comma-separated); the record is then "
+                             "built from every scenario's metrics.json under --results")
+    parser.add_argument("--build-dir", type=Path, default=ROOT / "build")
+    parser.add_argument("--results", type=Path, default=ROOT / "results" / "doc-sections",
+                        help="where --run's ftlm compare writes its folders")
+    args = parser.parse_args(argv)
+    try:
+        if args.run:
+            _rerun(args)
+        stale = []
+        for (document, name), text in sections().items():
+            path = ROOT / document
+            if args.check:
+                if section(path, name).strip("\n") != text.strip("\n"):
+                    stale.append(f"{document} [{name}]")
+            elif replace_section(path, name, text):
+                print(f"ftlm doc-sections: rewrote {document} [{name}]", flush=True)
+        if stale:
+            print(f"ftlm: error: stale generated sections: {', '.join(stale)} (run {COMMAND})", file=sys.stderr)
+            return 1
+    except (FtlmError, OSError, KeyError, json.JSONDecodeError) as e:
+        print(f"ftlm: error: {e}", file=sys.stderr)
+        return 1
+    return 0
+
+
+def _rerun(args) -> None:
+    from .compare import SCENARIOS, add_arguments, run
+    from .generalisation import RECORD, run_all
+
+    if args.run in ("all", "generalisation"):
+        record = run_all()
+        write_text(RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="generalisation record")
+        print(f"ftlm doc-sections: ran the generalisation study -> {RECORD}", flush=True)
+    if args.run not in ("all", "compare"):
+        return
+    chosen = list(SCENARIOS) if args.scenarios is None else [n for n in args.scenarios.split(",") if n]
+    unknown = [n for n in chosen if n not in SCENARIOS]
+    if unknown:
+        raise FtlmError(f"--scenarios: unknown scenario(s) {', '.join(unknown)} (known: {', '.join(SCENARIOS)})")
+    for name in chosen:
+        parser = argparse.ArgumentParser()
+        add_arguments(parser)
+        ns = parser.parse_args(["--scenario", name, "--build-dir", str(args.build_dir),
+                                "--output-dir", str(args.results / name), "--quiet"])
+        if run(ns) != 0:
+            raise FtlmError(f"ftlm compare --scenario {name} failed")
+        print(f"ftlm doc-sections: ran scenario {name}", flush=True)
+    documents = {}
+    for name in SCENARIOS:
+        path = args.results / name / "metrics.json"
+        if not path.is_file():
+            raise FtlmError(f"{path}: missing (run {COMMAND} --run compare --scenarios {name})")
+        documents[name] = json.loads(path.read_text())
+    COMPARE_RECORD.parent.mkdir(parents=True, exist_ok=True)
+    write_text(COMPARE_RECORD, json.dumps(record_compare(documents), indent=1, allow_nan=False) + "\n",
+               what="compare record")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
