@@ -179,6 +179,14 @@ def window_key(base: str, window: float) -> str:
     return f"{stem}_{window:g}s_deg"
 
 
+def unit_of(key: str) -> str:
+    """The unit of a metrics key, from its suffix (``_deg``, ``_rad``, ``_Nm``, ``_s``)."""
+    for suffix, unit in (("_deg", "deg"), ("_rad", "rad"), ("_Nm", "N m"), ("_s", "s")):
+        if key.endswith(suffix):
+            return unit
+    return "N^2 m^2 s" if key == "control_energy" else "1"
+
+
 STEADY_STATE_BASES = ("tracking_error_steady_state_deg", "vibration_steady_state_deg",
                       "vibration_steady_state_peak_to_peak_deg")
 

@@ -822,6 +822,8 @@ def write_boxplots(rows: list[dict], path: Path, title: str = "sweep") -> Path |
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from ftlm_analysis.metrics import unit_of
+
     ok = [r for r in rows if r["status"] == "ok"]
     if not ok:
         return None
@@ -841,10 +843,13 @@ def write_boxplots(rows: list[dict], path: Path, title: str = "sweep") -> Path |
                 data.append(v if v else [math.nan])
                 labels.append(f"{c}\n{j}")
         ax.boxplot(data, tick_labels=labels) if _has_tick_labels() else ax.boxplot(data, labels=labels)
-        ax.set_title(k, fontsize=9)
+        ax.set_title(k, fontsize=8)
+        ax.set_ylabel(unit_of(k), fontsize=8)
+        ax.set_xlabel("controller / joint", fontsize=7)
         ax.tick_params(labelsize=7)
     fig.suptitle(f"{title}: {len(ok)} ok runs (box per controller / joint)")
-    fig.tight_layout()
+    # leave the top strip to the figure title so that it does not overlap the first row's
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.5 / fig.get_figheight()))
     path = Path(path)
     with replacing(path) as tmp:
         fig.savefig(tmp, dpi=90)

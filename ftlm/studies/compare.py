@@ -64,7 +64,7 @@ from ftlm_io.version import generation_tool, version
 from .. import paper
 from ftlm_analysis.claims import MET, PAPER_CLAIMS, as_claims, count, evaluate, headline, summarise
 from ftlm_analysis.figures import write_figures
-from ftlm_analysis.metrics import KEYS, WIN, WINDOWS_S, resolution_floors, run_metrics, window_key
+from ftlm_analysis.metrics import KEYS, WIN, WINDOWS_S, resolution_floors, run_metrics, unit_of, window_key
 
 
 @dataclass(frozen=True)
@@ -511,14 +511,14 @@ def metrics_table(scenario_name: str, scenario: Scenario, metrics: dict, floors:
         "",
         "## All metrics",
         "",
-        "| metric | joint | " + " | ".join(f"{n}" for n in names) + " | FT (paper) | PSF (paper) |",
-        "|---|---|" + "---|" * (len(names) + 2),
+        "| metric | unit | joint | " + " | ".join(f"{n}" for n in names) + " | FT (paper) | PSF (paper) |",
+        "|---|---|---|" + "---|" * (len(names) + 2),
     ]
     for key in KEYS + ("barrier_margin_law_min_rad",):
         for joint in range(2):
             row = [metrics[n].get(key, [None, None])[joint] for n in names]
             lines.append(
-                f"| {key} | {joint + 1} | " + " | ".join(_fmt(v) for v in row) + " | "
+                f"| {key} | {unit_of(key)} | {joint + 1} | " + " | ".join(_fmt(v) for v in row) + " | "
                 f"{_fmt(_claim(scenario.claims, 'fixed_time', key, joint))} | "
                 f"{_fmt(_claim(scenario.claims, 'psf', key, joint))} |")
     return "\n".join(lines) + "\n"
@@ -548,7 +548,7 @@ def targets_table(comparison: dict, scenario: Scenario) -> str:
               "|---|---|---|---|---|---|---|"]
     for t in comparison["targets"]:
         window = f"{t['window_s']:g} s" if t.get("window_s") else ""
-        unit = _unit(t["metric"])
+        unit = unit_of(t["metric"])
         if t["kind"] == "margin>0":
             lines.append(f"| {t['target']} | {window} | {pair(t['values'])} [{unit}] | | | | "
                          f"{' / '.join(t['verdict'])} |")
@@ -558,13 +558,6 @@ def targets_table(comparison: dict, scenario: Scenario) -> str:
                      f"{pair(t['baseline_values'])} [{unit}] | {pair(t['ratio'])} | {pair(t['floor'])} [{unit}] | "
                      f"{' / '.join(t['verdict'])} |")
     return "\n".join(lines) + "\n"
-
-
-def _unit(key: str) -> str:
-    for suffix, unit in (("_deg", "deg"), ("_rad", "rad"), ("_Nm", "N m"), ("_s", "s")):
-        if key.endswith(suffix):
-            return unit
-    return "N^2 m^2 s" if key == "control_energy" else "1"
 
 
 def _pair_claim(claims, controller, key):

@@ -186,12 +186,32 @@ def main(argv=None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help=f"run every cell and record it in {RECORD.relative_to(ROOT)}")
     run.add_argument("--workers", type=int, default=2)
+    run.add_argument("--sets", default=None,
+                     help="only these sets (comma-separated), merged into the existing record: a rerun in parts "
+                          "(the whole takes about 6 CPU minutes)")
     run.add_argument("--record", type=Path, default=RECORD)
     args = parser.parse_args(argv)
     if args.workers < 1:
         print(f"ftlm: error: --workers {args.workers}: must be >= 1", file=sys.stderr)
         return 1
-    record = run_all(workers=args.workers)
+    known = shipped_sets()
+    if args.sets is None:
+        record = run_all(workers=args.workers)
+    else:
+        chosen = [n for n in args.sets.split(",") if n]
+        unknown = [n for n in chosen if n not in known]
+        if unknown:
+            print(f"ftlm: error: --sets: not a shipped set: {', '.join(unknown)} (shipped: {', '.join(known)})",
+                  file=sys.stderr)
+            return 1
+        if not args.record.is_file():
+            print(f"ftlm: error: --sets needs the record {args.record} to merge into (run without --sets first)",
+                  file=sys.stderr)
+            return 1
+        record = json.loads(args.record.read_text())
+        part = run_all(chosen, workers=args.workers)
+        record["cells"].update(part["cells"])
+        record["sets"] = [n for n in known if n in record["cells"]]
     args.record.parent.mkdir(parents=True, exist_ok=True)
     write_text(args.record, json.dumps(record, indent=1, allow_nan=False) + "\n", what="generalisation record")
     print(f"ftlm generalisation: wrote {args.record} ({sum(len(r) for s in record['cells'].values() for r in s.values())}"
