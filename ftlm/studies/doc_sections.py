@@ -67,23 +67,30 @@ def render_claims(record: dict) -> str:
     """Markdown: per scenario and comparison, the paper's claims' verdicts and the headline."""
     from ftlm_analysis.claims import PAPER_CLAIMS
 
+    from .compare import COMMON_EXTRA
+
     texts = [c.text for c in PAPER_CLAIMS]
+    added = [row[0] for row in COMMON_EXTRA[:2]]   # vibration RMS and settling: rows every comparison adds
     short = ["max track", "max vib", "track p-p", "ss track", "ss vib", "ss vib p-p", "torque <= 1.25x", "hub in k_b"]
+    short_added = ["(vib RMS)", "(vib settling)"]
     lines = ["Verdict per claim, link 1 / link 2: W win, T tie (the difference is within the resolution floor: "
              "0.00088 / 0.0018 deg tracking, 0.05 deg vibration), L loss; bounds: ok / MISSED. Steady-state "
              "claims fold the 1-4 s windows (a win only if won in all). Claims: ftlm_analysis/claims.py; "
-             "full tables: `ftlm compare --scenario X` (metrics.md).", "",
-             "| scenario | controller vs baseline | " + " | ".join(short) + " | wins / ties / losses |",
-             "|---|---|" + "---|" * (len(short) + 1)]
+             "full tables: `ftlm compare --scenario X` (metrics.md). The counts are of the paper's claims; "
+             "the last two columns, in parentheses, are rows every comparison adds (not counted).", "",
+             "| scenario | controller vs baseline | " + " | ".join(short) + " | wins / ties / losses | "
+             + " | ".join(short_added) + " |",
+             "|---|---|" + "---|" * (len(short) + 1 + len(short_added))]
     letter = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
     for name, scenario in record.items():
         for comparison in scenario["comparisons"]:
             scored = _scored(scenario, comparison)
-            verdicts = {r["target"]: r["verdict"] for r in scored["paper"]}
+            verdicts = {r["target"]: r["verdict"] for r in scored["summary"]}
             c = scored["counts"]
+            cell = lambda t: "/".join(letter[v] for v in verdicts[t])
             lines.append(f"| `{name}` | `{comparison['controller']}` vs `{comparison['baseline']}` | "
-                         + " | ".join("/".join(letter[v] for v in verdicts[t]) for t in texts)
-                         + f" | {c['win']} / {c['tie']} / {c['loss']} |")
+                         + " | ".join(cell(t) for t in texts)
+                         + f" | {c['win']} / {c['tie']} / {c['loss']} | " + " | ".join(cell(t) for t in added) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -142,6 +142,7 @@ def render(record: dict) -> str:
              "PSF's; barrier: the hub error left k_b) and `failed at t s` if a run stopped (which run).", "",
              "| set | reference | " + " | ".join(cases) + " |", "|---|---|" + "---|" * len(cases)]
     losses: dict[str, set] = {}
+    failures: dict[str, int] = {}
     for set_name in record["sets"]:
         for reference in record["references"]:
             cells = []
@@ -150,7 +151,7 @@ def render(record: dict) -> str:
                 if "failed" in scored:
                     cells.append("failed at " + ", ".join(f"{t:.3g} s ({'FT' if r == 'fixed_time' else 'PSF'})"
                                                          for r, t in scored["failed"].items()))
-                    losses.setdefault(set_name, set()).add(f"run failed ({reference}, {case})")
+                    failures[set_name] = failures.get(set_name, 0) + 1
                     continue
                 c = scored["counts"]
                 text = f"{c['win']} / {c['tie']} / {c['loss']}" + (f" ({c['n/a']} n/a)" if c["n/a"] else "")
@@ -163,11 +164,13 @@ def render(record: dict) -> str:
                     text += "; missed: " + ", ".join(_short(m) for m in missed)
                 cells.append(text)
             lines.append(f"| `{set_name}` | {reference} | " + " | ".join(cells) + " |")
-    lines += ["", "Rows lost (on some joint, in some case) per set, the paper's claims and the vibration RMS and "
-              "settling rows:", ""]
+    total = len(record["references"]) * len(cases)
+    lines += ["", "Per set: the cells where a run failed, and the rows lost (on some joint, in some completed "
+              "cell; the paper's claims and the vibration RMS and settling rows):", ""]
     for set_name in record["sets"]:
         lost = sorted(losses.get(set_name, ()))
-        lines.append(f"* `{set_name}`: " + ("; ".join(lost) if lost else "none"))
+        lines.append(f"* `{set_name}`: failed in {failures.get(set_name, 0)} of {total} cells; lost: "
+                     + ("; ".join(lost) if lost else "none"))
     return "\n".join(lines) + "\n"
 
 
