@@ -24,8 +24,8 @@ STYLE = {"fixed_time": dict(color="tab:red", label="fixed-time + deflection feed
          "fixed_time_as_written_shaped": dict(color="tab:brown", label="fixed-time (as written), shaped",
                                               linestyle="-."),
          "psf_shaped": dict(color="tab:purple", label="PSF, shaped", linestyle=":"),
-         "psf_clamped_hub_shaper": dict(color="tab:green", label="PSF, clamped-hub shaper", linestyle="--"),
-         "psf_shaped_clamped_hub": dict(color="tab:green", label="PSF, clamped-hub shaper", linestyle="--"),
+         "psf_clamped_hub_shaper": dict(color="tab:olive", label="PSF, clamped-hub shaper", linestyle="--"),
+         "psf_shaped_clamped_hub": dict(color="tab:olive", label="PSF, clamped-hub shaper", linestyle="--"),
          "fixed_time_as_written_psf_loop_shaper": dict(color="tab:brown", label="fixed-time (as written), "
                                                        "PSF-loop shaper", linestyle="-.")}
 

@@ -141,3 +141,11 @@ def test_the_fixed_time_law_rings_at_the_clamped_hub_mode_so_its_shaper_is_the_c
     first_psf = linearised_psf_modes(plant_parameters(values), (50, 100), (0.8, 0.5))[0]
     assert found and found[0][0] == pytest.approx(first_clamped[0], rel=0.02)
     assert abs(found[0][0] - first_clamped[0]) < abs(found[0][0] - first_psf[0]) / 4
+
+
+def test_every_scenario_draws_its_runs_in_distinct_colours():
+    from ftlm_analysis.figures import STYLE
+
+    for name, scenario in SCENARIOS.items():
+        colours = [STYLE[run]["color"] for run in scenario.runs]
+        assert len(colours) == len(set(colours)), (name, colours)

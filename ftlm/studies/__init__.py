@@ -9,6 +9,10 @@
 - ``rig_study``: the virtual rig's ablations and windows (``python -m ftlm.studies.rig_study``).
 - ``shaping_sensitivity``: the shaped reference with the shaper's modes off the plant's
   (``ftlm sweep --preset shaping-sensitivity``).
+- ``generalisation``: every shipped set and its PSF on references out of the tuning family,
+  both couplings at 1 and 2 ms (``python -m ftlm.studies.generalisation run``).
+- ``doc_sections``: the generated sections of README and docs/, from the recorded runs of
+  ``compare`` and ``generalisation`` (``python -m ftlm.studies.doc_sections [--run]``).
 
 Below the application: a study may import the parameter sets, the build and the packages
 under ``ftlm`` (batch, master, SSP, analysis, physics, control), never the command line
