@@ -56,6 +56,10 @@ CONFIGURATIONS = {
     "virtual-rig-shaped": ("rig: law as written, shaped (virtual-rig-shaped)", "FTLM", "virtual-rig-shaped", {}),
     "psf-virtual-rig": ("rig: PSF (virtual-rig)", "FTLM_PSF", "virtual-rig", {}),
     "psf-virtual-rig-shaped": ("rig: PSF, shaped (virtual-rig-shaped)", "FTLM_PSF", "virtual-rig-shaped", {}),
+    # PSF on the shaper of its own closed loop (parameter_sets.psf_loop_shaper), as ftlm compare scores it
+    "psf-shaped-psf-loop": ("PSF, shaper for its own loop (shaped-psf-loop)", "FTLM_PSF", "shaped-psf-loop", {}),
+    "psf-virtual-rig-shaped-psf-loop": ("rig: PSF, shaper for its own loop (virtual-rig-shaped-psf-loop)", "FTLM_PSF",
+                                        "virtual-rig-shaped-psf-loop", {}),
 }
 COUPLINGS = ("gauss-seidel", "jacobi")
 STEP_SIZES = (0.25e-3, 0.5e-3, 1e-3, 2e-3, 4e-3)
