@@ -83,11 +83,12 @@ def evaluate(claims, metrics: dict, controller: str, baseline: str, floors: dict
                 out.append(_finite(entry))
                 continue
             theirs = metrics[baseline][k]
+            joint_floors = [floor_of(k, floors, j) for j in range(2)]
             if not any(_finite_number(v) for v in (*ours, *theirs)):
-                entry.update(baseline_values=list(theirs), holds=[False, False], verdict=[NOT_APPLICABLE] * 2)
+                entry.update(baseline_values=list(theirs), ratio=[math.nan] * 2, floor=joint_floors,
+                             outcome=[NOT_APPLICABLE] * 2, holds=[False, False], verdict=[NOT_APPLICABLE] * 2)
                 out.append(_finite(entry))
                 continue
-            joint_floors = [floor_of(k, floors, j) for j in range(2)]
             results = [outcome(ours[j], theirs[j], joint_floors[j]) for j in range(2)]
             ratios = [ours[j] / theirs[j] if theirs[j] else math.inf for j in range(2)]
             if kind == "lower":

@@ -149,3 +149,17 @@ def test_every_scenario_draws_its_runs_in_distinct_colours():
     for name, scenario in SCENARIOS.items():
         colours = [STYLE[run]["color"] for run in scenario.runs]
         assert len(colours) == len(set(colours)), (name, colours)
+
+
+def test_a_metric_neither_run_has_is_not_applicable_and_keeps_every_field():
+    psf, ft = _metrics(1.0), _metrics(0.5)
+    for w in WINDOWS_S:   # a reference that never rests (a sine): no steady state in either run
+        for key in ("tracking_error_steady_state_deg", "vibration_steady_state_deg",
+                    "vibration_steady_state_peak_to_peak_deg"):
+            psf[window_key(key, w)] = ft[window_key(key, w)] = [math.nan, math.nan]
+    entries = evaluate(PAPER_CLAIMS, {"a": ft, "b": psf}, "a", "b")
+    na = [e for e in entries if e["window_s"] is not None]
+    assert na and all(e["verdict"] == ["n/a", "n/a"] and e["ratio"] == [None, None] and len(e["floor"]) == 2
+                      for e in na)
+    counts = count(summarise(entries))
+    assert counts["n/a"] == 6 and counts["win"] == 6 and "6 not applicable" in headline(summarise(entries))
