@@ -106,3 +106,15 @@ def test_tuned_sets_are_also_scored_on_a_reference_they_were_not_tuned_on():
         runs = SCENARIOS[name].runs
         assert {r.parameter_set for r in runs.values()} & {"tuned-simulation", "tuned-virtual-rig"}
         assert all(set(GENERALISATION_REFERENCE) <= set(r.overrides) for r in runs.values())
+
+
+def test_a_run_too_short_for_a_steady_state_reports_it_as_not_applicable(built_products, tmp_path):
+    out = tmp_path / "short"
+    assert main(["compare", "--scenario", "shaped", "--build-dir", str(built_products["FTLM"].parent),
+                 "--output-dir", str(out), "--stop-time", "0.3", "--quiet"]) == 0
+    document = json.loads((out / "metrics.json").read_text())      # JSON: NaN written as null
+    assert document["controllers"]["psf"]["vibration_steady_state_2s_deg"] == [None, None]
+    verdicts = _verdicts(document["comparisons"][0])
+    assert verdicts["steady-state vibration lower"] == ["n/a", "n/a"]
+    assert verdicts["max tracking error lower"] == ["win", "win"]
+    assert "not applicable" in document["comparisons"][0]["headline"]

@@ -334,7 +334,7 @@ def _run(args, out_dir, scenario) -> int:
     document = {"ftlm_version": version(), "scenario": args.scenario, "title": scenario.title, "floors": floors,
                 "windows_s": list(WINDOWS_S), "controllers": metrics, "comparisons": comparisons,
                 "targets": comparisons[0]["targets"], "all_targets_hold": comparisons[0]["all_hold"]}
-    write_text(out_dir / "metrics.json", json.dumps(document, indent=2, allow_nan=False) + "\n")
+    write_text(out_dir / "metrics.json", json.dumps(_json_values(document), indent=2, allow_nan=False) + "\n")
     write_text(out_dir / "metrics.md", metrics_table(args.scenario, scenario, metrics, floors)
                + "\n" + "\n".join(targets_table(c, scenario) for c in comparisons)
                + f"\nWritten by {generation_tool()}.\n")
@@ -350,6 +350,18 @@ def _run(args, out_dir, scenario) -> int:
         if lost:
             _say(args, "  not won on both joints: " + "; ".join(lost))
     return 0
+
+
+def _json_values(value):
+    """The document with NaN as null (JSON has no NaN): a metric with nothing to measure, e.g. a
+    steady state in a run too short to have one."""
+    if isinstance(value, dict):
+        return {k: _json_values(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_json_values(v) for v in value]
+    if isinstance(value, float) and math.isnan(value):
+        return None
+    return value
 
 
 def score_comparison(c: Comparison, metrics: dict, floors: dict) -> dict:
