@@ -31,7 +31,7 @@ Wall times cover the whole call a user makes from Python with the modules import
 (opening the SSP and loading the FMUs included); "stepping" is what the tool lets us
 separate (for ``ftlm run``: SimulationResult.wall_time, initialization, the loop and the
 result file). The 1-minute load average is recorded before every measurement: the machine
-may be shared. Targets (``TARGETS``) are checked and listed; nothing here fails on a missed
+may be shared. Targets are checked and listed; nothing here fails on a missed
 target: speed is reported, not asserted.
 """
 
@@ -927,7 +927,7 @@ def markdown(res) -> str:
             lines.append(f"| {sr.get('label', system)} | {comp} | {e['model']} | {e['calls']} | "
                          f"{e['step_mean_us']:.2f} | {mp('setReal')} | {mp('getReal')} | {mp('doStep')} | "
                          f"{mp('sample')} | {_load_range(e.get('load_1min'))} |")
-    lines += ["", "Targets:", "",
+    lines += ["", "Targets (the last two: the pythonfmu FTLM.ssp's speed):", "",
               "| target | limit | measured | holds | load |", "|---|---|---:|---|---:|"]
     for t in res["targets"]:
         ok = {True: "yes", False: "**no**", None: t.get("note") or "not measured"}[t["ok"]]
