@@ -93,10 +93,11 @@ def _literal(vtype: str, value) -> str:
 def model_description(*, model_name: str, instantiation_token: str, description: str | None,
                       generation_tool: str, variables: Sequence[Fmi3Variable], feedthrough: bool,
                       units: dict, needs_execution_tool: bool,
-                      default_experiment=(0.0, 20.0, 1e-3)) -> ET.Element:
+                      default_experiment=(0.0, 20.0, 1e-3), can_serialize_fmu_state=False) -> ET.Element:
     """The fmiModelDescription element. ``units``: unit name -> SI base-unit exponents
     (fmu_src.adapter_core.UNIT_DEFINITIONS); ``feedthrough``: every output depends
-    directly on every input (the controllers), else on none (plant, reference)."""
+    directly on every input (the controllers), else on none (plant, reference);
+    ``can_serialize_fmu_state``: the native FMUs serialize their state, pythonfmu3's do not."""
     attributes = {"fmiVersion": "3.0", "modelName": model_name, "instantiationToken": instantiation_token}
     if description:
         attributes["description"] = description
@@ -107,7 +108,7 @@ def model_description(*, model_name: str, instantiation_token: str, description:
         "needsExecutionTool": "true" if needs_execution_tool else "false",
         "canBeInstantiatedOnlyOncePerProcess": "false",
         "canGetAndSetFMUState": "true",
-        "canSerializeFMUState": "false",
+        "canSerializeFMUState": "true" if can_serialize_fmu_state else "false",
         "canHandleVariableCommunicationStepSize": "true",
         "hasEventMode": "false",
     })

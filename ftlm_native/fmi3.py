@@ -42,7 +42,7 @@ def model_description_text(name: str) -> tuple[str, str]:
             model_name=name, instantiation_token=token, description=spec["description"],
             generation_tool=generation_tool("ftlm_native"), variables=variables(name),
             feedthrough=bool(spec.get("feedthrough", False)), units=models.UNITS,
-            needs_execution_tool=False))
+            needs_execution_tool=False, can_serialize_fmu_state=True))
 
     token = token_for(text(""))
     return text(token), token

@@ -143,7 +143,7 @@ def model_description(name: str) -> str:
            f'description={quoteattr(spec["description"])} generationTool="ftlm_native/models.py" '
            'variableNamingConvention="flat" numberOfEventIndicators="0">',
            f'  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true" '
-           'canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">',
+           'canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
            '    <SourceFiles>', f'      <File name="{name}.c"/>', '    </SourceFiles>',
            '  </CoSimulation>', '  <UnitDefinitions>']
     for u in used:

@@ -228,3 +228,15 @@ def valgrind_command():
     # Invalid reads, writes and frees only: undefined-value tracking would double the time, and
     # CPython itself trips it (int.from_bytes of os.urandom data).
     return ["valgrind", "--error-exitcode=99", "--undef-value-errors=no", f"--suppressions={SUPPRESSIONS}"]
+
+
+def compile_native_host(source: Path, exe: Path) -> Path:
+    """Compile a C host of native FMUs only (no Python to preload), e.g. state_probe.c, against
+    fmpy's FMI 2.0 and 3.0 headers; skip where there is no Linux cc."""
+    if not LINUX_CC:
+        pytest.skip("the C host needs Linux and cc")
+    import fmpy
+
+    subprocess.run(["cc", "-std=c99", "-O1", "-Wall", "-Werror", "-I", str(Path(fmpy.__file__).parent / "c-code"),
+                    str(source), "-o", str(exe), "-ldl"], check=True, capture_output=True)
+    return exe

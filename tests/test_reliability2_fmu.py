@@ -1,4 +1,4 @@
-"""Reliability II, item 6: our FMUs called directly with bad arguments (issue 16; docs/reliability.md).
+"""Our FMUs called directly with bad arguments (docs/reliability.md, section 6.6).
 
 pythonfmu 0.7.0 returns fmi2Fatal for any exception that leaves the Python slave,
 and its error path then releases Python objects once too often: after
@@ -347,16 +347,3 @@ def test_guid_is_checked_where_pythonfmu_lets_us(built_products, plant):
     assert not ok and any("GUID does not match" in m for m in messages)
     ok, _ = instantiate(plant[0], plant[1], "FTLMPlant")
     assert ok   # pythonfmu: not checkable
-
-
-def test_serialization_returns_error_on_the_native_plant(built_products):
-    fmu = OpenedFMU(built_products["FTLMPlantNative"])
-    try:
-        fmu.initialize()
-        state = fmu.slave.getFMUstate()
-        with pytest.raises(FMICallException) as raised:
-            fmu.slave.serializeFMUstate(state)
-        assert raised.value.status == ERROR and "not supported" in _errors(fmu)[-1]
-    finally:
-        fmu.slave.freeInstance()
-        fmu_log.release(fmu._log_key)

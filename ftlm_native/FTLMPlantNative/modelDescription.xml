@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="FTLMPlantNative" guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}" description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), native C: needs no Python at load time." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="FTLMPlantNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">
+  <CoSimulation modelIdentifier="FTLMPlantNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="FTLMPlantNative.c"/>
     </SourceFiles>

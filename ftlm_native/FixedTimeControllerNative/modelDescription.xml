@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="FixedTimeControllerNative" guid="{3d9e6c41-7b20-4f8a-b5d2-6e0c1f4a9c0d}" description="Neural-network fixed-time controller of the paper (Section 3), native C: the same variables as FixedTimeController and the same floating-point operations in the same order as ftlm_controller (bit-identical); needs no Python at load time." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="FixedTimeControllerNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">
+  <CoSimulation modelIdentifier="FixedTimeControllerNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="FixedTimeControllerNative.c"/>
     </SourceFiles>

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="PSFControllerNative" guid="{8a41f0d7-2c6b-4e93-9f15-b7d3a0e6c0de}" description="PSF baseline of the paper (eq. 73), native C: the same variables as PSFController and the same floats as ftlm_controller; needs no Python at load time." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="PSFControllerNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">
+  <CoSimulation modelIdentifier="PSFControllerNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="PSFControllerNative.c"/>
     </SourceFiles>

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="ReferenceNative" guid="{27bbd652-c85f-46b8-9814-1b6a9895bbe8}" description="Joint references theta_d, theta_d', theta_d'' with optional input shaping (same operations in the same order as ftlm_controller.reference), native C: needs no Python at load time." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="ReferenceNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">
+  <CoSimulation modelIdentifier="ReferenceNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="ReferenceNative.c"/>
     </SourceFiles>

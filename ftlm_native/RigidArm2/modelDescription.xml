@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 <fmiModelDescription fmiVersion="2.0" modelName="RigidArm2" guid="{b7d0e4a2-8c31-4f55-a1e7-2a11d0a2c0de}" description="Rigid planar two-link arm (no link flexibility), torque inputs with deadzone, RK4; variables named q1, q2, qd1, qd2, torque1, torque2." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
-  <CoSimulation modelIdentifier="RigidArm2" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="false" canNotUseMemoryManagementFunctions="true">
+  <CoSimulation modelIdentifier="RigidArm2" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="RigidArm2.c"/>
     </SourceFiles>

@@ -37,16 +37,17 @@ typedef fmi2Status SlaveStatus;
 #define SLAVE_WARNING fmi2Warning
 #define SLAVE_ERROR fmi2Error
 #define SLAVE_FMI "fmi2"
-#define SLAVE_HOST_FIELDS fmi2CallbackFunctions cb;
+typedef struct { fmi2CallbackFunctions cb; } SlaveHost;
 
 #endif
 
 #include "slave_common.h"
 
-static void host_log(Instance *inst, fmi2Status status, const char *category, const char *message) {
-    if (!inst->cb.logger) return;
+static void host_log(const SlaveHost *host, const char *instance_name, fmi2Status status, const char *category,
+                     const char *message) {
+    if (!host->cb.logger) return;
     /* the message goes through "%s": no format characters of ours reach the host's printf */
-    inst->cb.logger(inst->cb.componentEnvironment, inst->name, status, category, "%s", message);
+    host->cb.logger(host->cb.componentEnvironment, instance_name, status, category, "%s", message);
 }
 
 /* ------------------------------------------------------------------ FMI API */
@@ -62,7 +63,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                               fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-    Instance *inst;
+    SlaveHost host;
     (void)resourceLocation; (void)visible;
     if (!functions || !functions->logger) return NULL;
     if (fmuType != fmi2CoSimulation) {
@@ -75,9 +76,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "%s", "fmi2Instantiate: GUID does not match " MODEL_GUID);
         return NULL;
     }
-    inst = new_instance(instanceName, loggingOn);
-    if (inst) inst->cb = *functions;
-    return inst;
+    host.cb = *functions;
+    return new_instance(instanceName, loggingOn, &host);
 }
 
 void fmi2FreeInstance(fmi2Component c) { free_instance((Instance *)c); }
@@ -233,18 +233,16 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
     return set_state((Instance *)c, "fmi2SetFMUstate", s);
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)c;
-    free_state(s);
-    return fmi2OK;
+    return free_state((Instance *)c, "fmi2FreeFMUstate", s);
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
-    (void)s; (void)n; return fail((Instance *)c, "fmi2SerializedFMUstateSize", "not supported");
+    return serialized_state_size((Instance *)c, "fmi2SerializedFMUstateSize", s, n);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return fail((Instance *)c, "fmi2SerializeFMUstate", "not supported");
+    return serialize_state((Instance *)c, "fmi2SerializeFMUstate", s, (unsigned char *)b, n);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
-    (void)s; (void)b; (void)n; return fail((Instance *)c, "fmi2DeSerializeFMUstate", "not supported");
+    return deserialize_state((Instance *)c, "fmi2DeSerializeFMUstate", (const unsigned char *)b, n, s);
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {

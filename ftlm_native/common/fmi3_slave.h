@@ -18,8 +18,8 @@
  * fmi3Error and a log line naming the variable for a non-finite input, an invalid
  * parameter or an output set by the host; the instance then accepts only fmi3Reset,
  * fmi3Terminate and fmi3FreeInstance.
- * Co-simulation in step mode only: no event mode, clocks, early return,
- * intermediate update or serialized FMU state.
+ * Co-simulation in step mode only: no event mode, clocks, early return or
+ * intermediate update.
  */
 #ifndef FTLM_FMI3_SLAVE_H
 #define FTLM_FMI3_SLAVE_H
@@ -33,7 +33,7 @@ typedef fmi3Status SlaveStatus;
 #define SLAVE_WARNING fmi3Warning
 #define SLAVE_ERROR fmi3Error
 #define SLAVE_FMI "fmi3"
-#define SLAVE_HOST_FIELDS fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message;
+typedef struct { fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message; } SlaveHost;
 
 #define MAX_ARRAY_ELEMENTS 2
 typedef struct {
@@ -47,10 +47,12 @@ typedef struct {
 #include "slave_common.h"
 #include "fmi3_variables.h"
 
-static void host_log(Instance *inst, fmi3Status status, const char *category, const char *message) {
-    if (!inst->log_message) return;
+static void host_log(const SlaveHost *host, const char *instance_name, fmi3Status status, const char *category,
+                     const char *message) {
+    (void)instance_name;   /* FMI 3.0's callback has the instance environment instead */
+    if (!host->log_message) return;
     /* FMI 3.0 passes the finished message (no printf format): nothing to escape */
-    inst->log_message(inst->environment, status, category, message);
+    host->log_message(host->environment, status, category, message);
 }
 
 static const ArrayOutput *array_output(fmi3ValueReference vr) {
@@ -75,7 +77,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                                          size_t nRequired, fmi3InstanceEnvironment environment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    Instance *inst;
+    SlaveHost host;
     /* no events, no early return and no intermediate update ever happen: the flags change nothing */
     (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed; (void)required;
     (void)nRequired; (void)intermediateUpdate;
@@ -85,12 +87,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                    "fmi3InstantiateCoSimulation: instantiationToken does not match " FMI3_INSTANTIATION_TOKEN);
         return NULL;
     }
-    inst = new_instance(instanceName, loggingOn);
-    if (inst) {
-        inst->environment = environment;
-        inst->log_message = logMessage;
-    }
-    return inst;
+    host.environment = environment;
+    host.log_message = logMessage;
+    return new_instance(instanceName, loggingOn, &host);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
@@ -306,9 +305,16 @@ fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState s) {
     return set_state((Instance *)c, "fmi3SetFMUState", s);
 }
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *s) {
-    (void)c;
-    free_state(s);
-    return fmi3OK;
+    return free_state((Instance *)c, "fmi3FreeFMUState", s);
+}
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) {
+    return serialized_state_size((Instance *)c, "fmi3SerializedFMUStateSize", s, n);
+}
+fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) {
+    return serialize_state((Instance *)c, "fmi3SerializeFMUState", s, (unsigned char *)b, n);
+}
+fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) {
+    return deserialize_state((Instance *)c, "fmi3DeserializeFMUState", (const unsigned char *)b, n, s);
 }
 
 /* ---------------------------------------------- what this slave does not offer */
@@ -317,15 +323,6 @@ static fmi3Status unsupported(fmi3Instance c, const char *func, const char *why)
 }
 #define CS_ONLY "co-simulation in step mode only"
 
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) {
-    (void)s; (void)n; return unsupported(c, "fmi3SerializedFMUStateSize", "canSerializeFMUState=false");
-}
-fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return unsupported(c, "fmi3SerializeFMUState", "canSerializeFMUState=false");
-}
-fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) {
-    (void)b; (void)n; (void)s; return unsupported(c, "fmi3DeserializeFMUState", "canSerializeFMUState=false");
-}
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference u[], size_t nu,
                                         const fmi3ValueReference k[], size_t nk, const fmi3Float64 seed[],
                                         size_t ns, fmi3Float64 sens[], size_t nsens) {

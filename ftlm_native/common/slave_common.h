@@ -11,9 +11,10 @@
  *   SLAVE_OK, SLAVE_WARNING, SLAVE_ERROR  the statuses (the model files log with the last two)
  *   SLAVE_FMI                             "fmi2" or "fmi3": the prefix of the FMI function names
  *                                         in our messages
- *   SLAVE_HOST_FIELDS                     the Instance members that hold the host's callbacks
+ *   SlaveHost                             a struct of the host's callbacks (Instance.host)
  * and, after including it, defines
- *   static void host_log(Instance *inst, SlaveStatus status, const char *category, const char *message);
+ *   static void host_log(const SlaveHost *host, const char *instance_name, SlaveStatus status,
+ *                        const char *category, const char *message);
  * which hands one finished message to the host's logger (if it has one).
  * The model interface and the behaviour are described in fmi2_slave.h.
  */
@@ -22,6 +23,7 @@
 
 #include <math.h>
 #include <stdarg.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -42,6 +44,22 @@ typedef struct Instance Instance;
    t0 + k h (relative, at least 1e-12 s absolute) */
 #define COMMUNICATION_POINT_TOLERANCE 1e-12
 
+/* Magic numbers: an instance and an FMU state carry the LIVE one while they exist and the
+   FREED one from their free on. They guard against a stale copy of a pointer; which pointers
+   are live is known from the registry below, without reading memory that may be freed. */
+#define INSTANCE_LIVE 0x46544c4d494e5354ull   /* "FTLMINST" */
+#define INSTANCE_FREED 0x46544c4d44454144ull  /* "FTLMDEAD" */
+#define STATE_LIVE 0x46544c4d53544154ull      /* "FTLMSTAT" */
+#define STATE_FREED 0x46544c4d46524545ull     /* "FTLMFREE" */
+/* how many freed instances are remembered, to log a second fmi*FreeInstance of one of them */
+#define FREED_INSTANCES_REMEMBERED 256
+/* the layout of StatePayload and of a serialized state; raise it when either changes */
+#define STATE_LAYOUT_VERSION 1u
+#define STATE_TAG_SIZE 96
+/* serialized: magic (8) tag (STATE_TAG_SIZE) version (4) payload size (4) payload, FNV-1a 64 (8) */
+#define SERIAL_HEADER_SIZE (8 + STATE_TAG_SIZE + 4 + 4)
+#define SERIAL_MAGIC "FTLMSTAT"
+
 #endif
 
 /* ---- the part below needs the model's types: included once per model file ---- */
@@ -52,8 +70,32 @@ static const char *model_configure(Instance *inst);
 static const char *model_outputs(Instance *inst);
 static const char *model_step(Instance *inst, double t, double h);
 
+/* What an FMU state holds: everything of the instance that evolves or was set. */
+typedef struct {
+    SlaveState state;
+    int outputs_stale;
+    double time;
+    double values[N_VARIABLES];
+    ModelState m;
+} StatePayload;
+
+/* A model's states name the FMI version, the model and its GUID: another model's state, or
+   the other FMI version's, is recognised before its payload is read. */
+#define STATE_TAG SLAVE_FMI " " MODEL_IDENTIFIER_STRING " " MODEL_GUID
+typedef char state_tag_fits[sizeof STATE_TAG <= STATE_TAG_SIZE ? 1 : -1];
+
+typedef struct {
+    uint64_t magic;             /* STATE_LIVE; STATE_FREED once freed */
+    char tag[STATE_TAG_SIZE];   /* STATE_TAG, zero-padded */
+    uint32_t version;           /* STATE_LAYOUT_VERSION */
+    uint32_t size;              /* sizeof(StatePayload) */
+    const Instance *owner;      /* the instance that made it (get or deserialize): only it frees it */
+    StatePayload payload;
+} FmuState;
+
 struct Instance {
-    SLAVE_HOST_FIELDS
+    uint64_t magic;             /* INSTANCE_LIVE; INSTANCE_FREED once freed */
+    SlaveHost host;
     char *name;
     int logging;
     SlaveState state;
@@ -64,7 +106,80 @@ struct Instance {
     char message[512];
 };
 
-static void host_log(Instance *inst, SlaveStatus status, const char *category, const char *message);
+static void host_log(const SlaveHost *host, const char *instance_name, SlaveStatus status, const char *category,
+                     const char *message);
+
+/* ------------------------------------------------------------------ the registry
+
+   The live instances and FMU states of this FMU (this shared library), and the host
+   callbacks of the instances freed last: a pointer is checked against them before it is
+   read, so that a second free, a freed state or a foreign pointer is refused without
+   touching memory that is not ours. Different instances may be called from different
+   threads at once (FMI: one instance's functions need not be thread-safe, different
+   instances' must not interfere), hence the lock; it is held only while a list changes
+   or is searched. */
+
+typedef struct {
+    void **items;
+    size_t n, capacity;
+} PointerSet;
+
+static PointerSet live_instances, live_states;
+static struct {
+    const void *address;
+    SlaveHost host;
+} freed_instances[FREED_INSTANCES_REMEMBERED];
+static size_t freed_next;
+
+#if defined(_MSC_VER)
+#include <intrin.h>
+static volatile long registry_busy;
+static void registry_lock(void) { while (_InterlockedExchange(&registry_busy, 1)) { } }
+static void registry_unlock(void) { _InterlockedExchange(&registry_busy, 0); }
+#else
+static volatile int registry_busy;
+static void registry_lock(void) { while (__sync_lock_test_and_set(&registry_busy, 1)) { } }
+static void registry_unlock(void) { __sync_lock_release(&registry_busy); }
+#endif
+
+/* call these with the lock held */
+static int set_index(const PointerSet *set, const void *p) {
+    size_t k;
+    for (k = 0; k < set->n; k++)
+        if (set->items[k] == p) return (int)k;
+    return -1;
+}
+
+static int set_add(PointerSet *set, void *p) {
+    if (set->n == set->capacity) {
+        size_t capacity = set->capacity ? 2 * set->capacity : 8;
+        void **grown = (void **)realloc(set->items, capacity * sizeof *grown);
+        if (!grown) return 0;
+        set->items = grown;
+        set->capacity = capacity;
+    }
+    set->items[set->n++] = p;
+    return 1;
+}
+
+static void set_remove_at(PointerSet *set, int k) {
+    set->items[k] = set->items[--set->n];
+    if (set->n == 0) {   /* nothing left: give the memory back (an FMU unloaded after use leaks nothing) */
+        free(set->items);
+        set->items = NULL;
+        set->capacity = 0;
+    }
+}
+
+static int is_live(PointerSet *set, const void *p) {
+    int live;
+    registry_lock();
+    live = set_index(set, p) >= 0;
+    registry_unlock();
+    return live;
+}
+
+
 
 static void log_msg(Instance *inst, SlaveStatus status, const char *fmt, ...) {
     char buf[1024];
@@ -73,7 +188,7 @@ static void log_msg(Instance *inst, SlaveStatus status, const char *fmt, ...) {
     va_start(ap, fmt);
     vsnprintf(buf, sizeof buf, fmt, ap);
     va_end(ap);
-    host_log(inst, status,
+    host_log(&inst->host, inst->name, status,
              status >= SLAVE_ERROR ? "logStatusError" : status == SLAVE_WARNING ? "logStatusWarning" : "logAll",
              buf);
 }
@@ -86,6 +201,18 @@ static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) 
     va_end(ap);
     log_msg(inst, SLAVE_ERROR, "%s: %s", func, buf);
     inst->state = ST_ERROR;
+    return SLAVE_ERROR;
+}
+
+/* An error of this call only: logged, the instance unchanged and usable (a call with bad
+   arguments that did nothing, such as setting a state that is not one of ours). */
+static SlaveStatus refuse(Instance *inst, const char *func, const char *fmt, ...) {
+    char buf[900];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    va_end(ap);
+    log_msg(inst, SLAVE_ERROR, "%s: %s", func, buf);
     return SLAVE_ERROR;
 }
 
@@ -118,23 +245,75 @@ static SlaveStatus refresh_outputs(Instance *inst, const char *func) {
     return SLAVE_OK;
 }
 
-/* A new instance (state Instantiated, the start values) without the host's callbacks,
-   which the binding sets; NULL when out of memory. */
-static Instance *new_instance(const char *instanceName, int loggingOn) {
+/* A new instance (state Instantiated, the start values) with the host's callbacks;
+   NULL when out of memory. */
+static Instance *new_instance(const char *instanceName, int loggingOn, const SlaveHost *host) {
     const char *name = instanceName ? instanceName : "";
+    size_t k;
     Instance *inst = (Instance *)calloc(1, sizeof(Instance));
     if (!inst) return NULL;
     inst->name = (char *)malloc(strlen(name) + 1);
     if (!inst->name) { free(inst); return NULL; }
     strcpy(inst->name, name);
+    inst->host = *host;
     inst->logging = loggingOn;
     inst->state = ST_INSTANTIATED;
+    inst->magic = INSTANCE_LIVE;
     set_start_values(inst);
+    registry_lock();
+    if (!set_add(&live_instances, inst)) {
+        registry_unlock();
+        free(inst->name);
+        free(inst);
+        return NULL;
+    }
+    for (k = 0; k < FREED_INSTANCES_REMEMBERED; k++)   /* the address is live again */
+        if (freed_instances[k].address == inst) freed_instances[k].address = NULL;
+    registry_unlock();
     return inst;
 }
 
+static void release_state(FmuState *s) {
+    s->magic = STATE_FREED;
+    free(s);
+}
+
+/* fmi*FreeInstance: the instance and the FMU states it made. A pointer that is not a live
+   instance is not touched: a second free of one of the last FREED_INSTANCES_REMEMBERED
+   instances is logged through the callbacks it had; anything else cannot be reported. */
 static void free_instance(Instance *inst) {
+    size_t k;
+    int index;
+    SlaveHost host;
     if (!inst) return;
+    registry_lock();
+    index = set_index(&live_instances, inst);
+    if (index < 0) {
+        int known = 0;
+        for (k = 0; k < FREED_INSTANCES_REMEMBERED && !known; k++)
+            if (freed_instances[k].address == inst) {
+                host = freed_instances[k].host;
+                known = 1;
+            }
+        registry_unlock();
+        if (known)
+            host_log(&host, "", SLAVE_ERROR, "logStatusError",
+                     SLAVE_FMI "FreeInstance: the instance was freed already: not freed again");
+        return;
+    }
+    set_remove_at(&live_instances, index);
+    for (k = live_states.n; k-- > 0;) {
+        FmuState *s = (FmuState *)live_states.items[k];
+        if (s->owner == inst) {
+            set_remove_at(&live_states, (int)k);
+            release_state(s);
+        }
+    }
+    freed_instances[freed_next].address = inst;
+    freed_instances[freed_next].host = inst->host;
+    freed_next = (freed_next + 1) % FREED_INSTANCES_REMEMBERED;
+    registry_unlock();
+    inst->magic = INSTANCE_FREED;
     free(inst->name);
     free(inst);
 }
@@ -218,26 +397,221 @@ static SlaveStatus do_step(Instance *inst, double t, double h) {
     return SLAVE_OK;
 }
 
-/* FMU state: a heap copy of the whole instance (callbacks and name stay the caller's) */
+/* ---------------------------------------------------------------- FMU states
+
+   An FMU state is an FmuState made by fmi*GetFMUState or fmi*DeserializeFMUState and
+   registered as live until fmi*FreeFMUState or the fmi*FreeInstance of the instance that
+   made it. Only a live state is read: a freed one, another FMU's (it lives in another
+   library's registry) or any other pointer is refused without being touched. A live state
+   of another instance of this FMU may be set (as in the pythonfmu FMUs); only its owner
+   frees it. Its tag, version and size are checked before its payload is copied. */
+
+/* A new live state of inst; NULL (logged) when out of memory. */
+static FmuState *new_state(Instance *inst, const char *func) {
+    FmuState *s = (FmuState *)malloc(sizeof(FmuState));
+    int added;
+    if (!s) { refuse(inst, func, "out of memory"); return NULL; }
+    s->owner = inst;
+    s->magic = STATE_FREED;   /* until it is filled */
+    registry_lock();
+    added = set_add(&live_states, s);
+    registry_unlock();
+    if (!added) {
+        free(s);
+        refuse(inst, func, "out of memory");
+        return NULL;
+    }
+    return s;
+}
+
+static void capture_state(const Instance *inst, FmuState *s) {
+    memset(s, 0, sizeof *s);
+    s->magic = STATE_LIVE;
+    memcpy(s->tag, STATE_TAG, sizeof STATE_TAG);
+    s->version = STATE_LAYOUT_VERSION;
+    s->size = (uint32_t)sizeof(StatePayload);
+    s->owner = inst;
+    s->payload.state = inst->state;
+    s->payload.outputs_stale = inst->outputs_stale;
+    s->payload.time = inst->time;
+    memcpy(s->payload.values, inst->values, sizeof inst->values);
+    memcpy(&s->payload.m, &inst->m, sizeof inst->m);
+}
+
+/* the tag as text for a message: printable characters only, at most STATE_TAG_SIZE */
+static void printable_tag(const char *tag, char out[STATE_TAG_SIZE + 1]) {
+    int k;
+    for (k = 0; k < STATE_TAG_SIZE && tag[k]; k++)
+        out[k] = (tag[k] >= 32 && tag[k] < 127) ? tag[k] : '?';
+    out[k] = '\0';
+}
+
+/* The checks of a state's tag, version and size; NULL or what is wrong (in inst->message). */
+static const char *state_mismatch(Instance *inst, const char *tag, uint32_t version, uint32_t size) {
+    char found[STATE_TAG_SIZE + 1];
+    if (memcmp(tag, STATE_TAG, sizeof STATE_TAG) != 0) {
+        printable_tag(tag, found);
+        snprintf(inst->message, sizeof inst->message, "the state is one of \"%s\", not of \"%s\"", found,
+                 STATE_TAG);
+        return inst->message;
+    }
+    if (version != STATE_LAYOUT_VERSION) {
+        snprintf(inst->message, sizeof inst->message, "state layout version %u, this FMU reads version %u",
+                 (unsigned)version, (unsigned)STATE_LAYOUT_VERSION);
+        return inst->message;
+    }
+    if (size != sizeof(StatePayload)) {
+        snprintf(inst->message, sizeof inst->message, "state payload of %u bytes, this FMU's has %u",
+                 (unsigned)size, (unsigned)sizeof(StatePayload));
+        return inst->message;
+    }
+    return NULL;
+}
+
+/* A live state of this FMU with a matching tag, or NULL (logged: `what` the caller does). */
+static const FmuState *readable_state(Instance *inst, const char *func, const void *s, const char *what) {
+    const FmuState *state = (const FmuState *)s;
+    const char *problem;
+    if (!state) { refuse(inst, func, "NULL FMU state%s", what); return NULL; }
+    if (!is_live(&live_states, s) || state->magic != STATE_LIVE) {
+        refuse(inst, func, "not a live FMU state of %s (freed, made by another FMU, or not an FMU state)%s",
+               MODEL_IDENTIFIER_STRING, what);
+        return NULL;
+    }
+    problem = state_mismatch(inst, state->tag, state->version, state->size);
+    if (problem) { refuse(inst, func, "%s%s", problem, what); return NULL; }
+    return state;
+}
+
+/* *s (not NULL): a state this instance made, to be overwritten; else NULL, logged */
+static FmuState *own_state(Instance *inst, const char *func, void *s) {
+    int live;
+    registry_lock();
+    live = set_index(&live_states, s) >= 0 && ((FmuState *)s)->owner == inst;
+    registry_unlock();
+    if (!live) {
+        refuse(inst, func, "*FMUState is not a live state of this instance (NULL asks for a new one): nothing written");
+        return NULL;
+    }
+    return (FmuState *)s;
+}
+
 static SlaveStatus get_state(Instance *inst, const char *func, void **s) {
-    Instance *copy = *s ? (Instance *)*s : (Instance *)malloc(sizeof(Instance));
-    if (!copy) return fail(inst, func, "out of memory");
-    *copy = *inst;
-    *s = copy;
+    FmuState *state;
+    if (!s) return refuse(inst, func, "NULL FMUState pointer");
+    state = *s ? own_state(inst, func, *s) : new_state(inst, func);
+    if (!state) return SLAVE_ERROR;
+    capture_state(inst, state);
+    *s = state;
     return SLAVE_OK;
 }
 
 static SlaveStatus set_state(Instance *inst, const char *func, const void *s) {
-    const Instance *copy = (const Instance *)s;
-    if (!copy) return fail(inst, func, "NULL state");
-    inst->state = copy->state;
-    inst->outputs_stale = copy->outputs_stale;
-    memcpy(inst->values, copy->values, sizeof inst->values);
-    inst->time = copy->time;
-    inst->m = copy->m;
+    const FmuState *state = readable_state(inst, func, s, ": the instance is unchanged");
+    if (!state) return SLAVE_ERROR;
+    if (state->payload.state < ST_INSTANTIATED || state->payload.state > ST_ERROR)
+        return refuse(inst, func, "the state's phase %d is not one of ours: the instance is unchanged",
+                      (int)state->payload.state);
+    inst->state = state->payload.state;
+    inst->outputs_stale = state->payload.outputs_stale;
+    inst->time = state->payload.time;
+    memcpy(inst->values, state->payload.values, sizeof inst->values);
+    memcpy(&inst->m, &state->payload.m, sizeof inst->m);
     return SLAVE_OK;
 }
 
-static void free_state(void **s) {
-    if (s && *s) { free(*s); *s = NULL; }
+static SlaveStatus free_state(Instance *inst, const char *func, void **s) {
+    int k;
+    FmuState *state;
+    if (!s || !*s) return SLAVE_OK;   /* freeing NULL does nothing, as free(NULL) */
+    registry_lock();
+    k = set_index(&live_states, *s);
+    state = k >= 0 ? (FmuState *)live_states.items[k] : NULL;
+    if (state && state->owner != inst) state = NULL;
+    if (state) set_remove_at(&live_states, k);
+    registry_unlock();
+    if (!state)
+        return refuse(inst, func, "not a live FMU state of this instance (freed already, or made by another "
+                      "instance or FMU): not freed");
+    release_state(state);
+    *s = NULL;
+    return SLAVE_OK;
+}
+
+/* ------------------------------------------------------- serialized FMU states */
+
+static uint64_t fnv1a64(const unsigned char *bytes, size_t n) {
+    uint64_t hash = 0xcbf29ce484222325ull;
+    size_t k;
+    for (k = 0; k < n; k++) {
+        hash ^= bytes[k];
+        hash *= 0x100000001b3ull;
+    }
+    return hash;
+}
+
+#define SERIAL_SIZE (SERIAL_HEADER_SIZE + sizeof(StatePayload) + 8)
+
+static SlaveStatus serialized_state_size(Instance *inst, const char *func, const void *s, size_t *n) {
+    if (!n) return refuse(inst, func, "NULL size pointer");
+    if (!readable_state(inst, func, s, "")) return SLAVE_ERROR;
+    *n = SERIAL_SIZE;
+    return SLAVE_OK;
+}
+
+static SlaveStatus serialize_state(Instance *inst, const char *func, const void *s, unsigned char *bytes,
+                                   size_t n) {
+    const FmuState *state = readable_state(inst, func, s, "");
+    uint64_t hash;
+    uint32_t word;
+    unsigned char *p = bytes;
+    if (!state) return SLAVE_ERROR;
+    if (!bytes) return refuse(inst, func, "NULL byte array");
+    if (n != SERIAL_SIZE)
+        return refuse(inst, func, "byte array of %lu bytes, the serialized state has %lu", (unsigned long)n,
+                      (unsigned long)SERIAL_SIZE);
+    memcpy(p, SERIAL_MAGIC, 8); p += 8;
+    memcpy(p, state->tag, STATE_TAG_SIZE); p += STATE_TAG_SIZE;
+    word = state->version; memcpy(p, &word, 4); p += 4;
+    word = state->size; memcpy(p, &word, 4); p += 4;
+    memcpy(p, &state->payload, sizeof(StatePayload)); p += sizeof(StatePayload);
+    hash = fnv1a64(bytes, (size_t)(p - bytes));
+    memcpy(p, &hash, 8);
+    return SLAVE_OK;
+}
+
+/* A byte string is checked (length, magic, tag, version, size, checksum) before it becomes
+   a state of this instance; a foreign, truncated or corrupted one is refused. */
+static SlaveStatus deserialize_state(Instance *inst, const char *func, const unsigned char *bytes, size_t n,
+                                     void **s) {
+    char tag[STATE_TAG_SIZE];
+    uint32_t version, size;
+    uint64_t hash;
+    const char *problem;
+    FmuState *state;
+    if (!s) return refuse(inst, func, "NULL FMUState pointer");
+    if (!bytes && n > 0) return refuse(inst, func, "NULL byte array");
+    if (n < SERIAL_HEADER_SIZE || memcmp(bytes, SERIAL_MAGIC, 8) != 0)
+        return refuse(inst, func, "%lu bytes that are not a serialized FMU state of ours: refused", (unsigned long)n);
+    memcpy(tag, bytes + 8, STATE_TAG_SIZE);
+    memcpy(&version, bytes + 8 + STATE_TAG_SIZE, 4);
+    memcpy(&size, bytes + 8 + STATE_TAG_SIZE + 4, 4);
+    problem = state_mismatch(inst, tag, version, size);
+    if (problem) return refuse(inst, func, "%s: refused", problem);
+    if (n != SERIAL_SIZE)
+        return refuse(inst, func, "%lu bytes, a serialized state of %s has %lu (truncated or padded): refused",
+                      (unsigned long)n, MODEL_IDENTIFIER_STRING, (unsigned long)SERIAL_SIZE);
+    memcpy(&hash, bytes + n - 8, 8);
+    if (hash != fnv1a64(bytes, n - 8)) return refuse(inst, func, "checksum mismatch (corrupted bytes): refused");
+    state = *s ? own_state(inst, func, *s) : new_state(inst, func);
+    if (!state) return SLAVE_ERROR;
+    memset(state, 0, sizeof *state);
+    state->magic = STATE_LIVE;
+    state->owner = inst;
+    memcpy(state->tag, tag, STATE_TAG_SIZE);
+    state->version = version;
+    state->size = size;
+    memcpy(&state->payload, bytes + SERIAL_HEADER_SIZE, sizeof(StatePayload));
+    *s = state;
+    return SLAVE_OK;
 }
