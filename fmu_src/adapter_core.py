@@ -495,10 +495,10 @@ class AdapterSlave:
             self._outputs_for_get()
             if self._real_refs.issuperset(vrs):
                 return list(map(self.values.__getitem__, vrs))
-            self._bad_reference("getReal", vrs, "Real")
+            self._bad_reference("fmi2GetReal", vrs, "Real")
             return [math.nan] * len(vrs)
         except Exception as error:
-            self.log_error(f"getReal: {type(error).__name__}: {error}")
+            self.log_error(f"fmi2GetReal: {type(error).__name__}: {error}")
             return [math.nan] * len(vrs)
         except BaseException:
             self._escaped("fmi2GetReal")
@@ -515,9 +515,9 @@ class AdapterSlave:
                 if self.feedthrough:
                     self.outputs_stale = True
             else:
-                self._refuse_set("setReal", vrs, "Real")
+                self._refuse_set("fmi2SetReal", vrs, "Real")
         except Exception as error:
-            self.log_error(f"setReal: {type(error).__name__}: {error}")
+            self.log_error(f"fmi2SetReal: {type(error).__name__}: {error}")
         except BaseException:
             self._escaped("fmi2SetReal")
             raise
@@ -526,25 +526,25 @@ class AdapterSlave:
     def get_integer(self, vrs):
         self._outputs_for_get()
         if not self._readable["Integer"].issuperset(vrs):
-            self._bad_reference("getInteger", vrs, "Integer")
+            self._bad_reference("fmi2GetInteger", vrs, "Integer")
             return [0] * len(vrs)
         return [int(self.values[vr]) for vr in vrs]
 
     @_fmi_call("set_integer")
     def set_integer(self, vrs, values):
-        self._set_typed("setInteger", "Integer", int, vrs, values)
+        self._set_typed("fmi2SetInteger", "Integer", int, vrs, values)
 
     @_fmi_call("get_boolean")
     def get_boolean(self, vrs):
         self._outputs_for_get()
         if not self._readable["Boolean"].issuperset(vrs):
-            self._bad_reference("getBoolean", vrs, "Boolean")
+            self._bad_reference("fmi2GetBoolean", vrs, "Boolean")
             return [False] * len(vrs)
         return [bool(self.values[vr]) for vr in vrs]
 
     @_fmi_call("set_boolean")
     def set_boolean(self, vrs, values):
-        self._set_typed("setBoolean", "Boolean", bool, vrs, values)
+        self._set_typed("fmi2SetBoolean", "Boolean", bool, vrs, values)
 
     def _set_typed(self, call, vtype, convert, vrs, values):
         if not self._writable[vtype].issuperset(vrs):
@@ -558,13 +558,13 @@ class AdapterSlave:
     @_fmi_call("get_string")
     def get_string(self, vrs):
         if vrs:
-            self.log_error(f"getString: {self._names(vrs)}: this FMU has no String variable; call ignored")
+            self.log_error(f"fmi2GetString: {self._names(vrs)}: this FMU has no String variable; call ignored")
         return [""] * len(vrs)
 
     @_fmi_call("set_string")
     def set_string(self, vrs, values):
         if vrs:
-            self.log_error(f"setString: {self._names(vrs)}: this FMU has no String variable; nothing set")
+            self.log_error(f"fmi2SetString: {self._names(vrs)}: this FMU has no String variable; nothing set")
 
     # FMU state: a copy of every variable plus the package objects' state. The
     # C layer keeps the returned Python object, so nothing is serialised and

@@ -66,8 +66,14 @@ _FMI3_NAMES = {
 _FMI2_WORD = re.compile(r"\b(" + "|".join(sorted(map(re.escape, _FMI3_NAMES), key=len, reverse=True)) + r")\b")
 
 
+# "x (value reference 3) is Integer, not Real": the FMI 2.0 type names in the core's messages
+_FMI3_TYPES = {"Real": "Float64", "Integer": "Int32", "Boolean": "Boolean"}
+_FMI2_TYPES = re.compile(r"\bis (Real|Integer|Boolean), not (Real|Integer|Boolean)\b")
+
+
 def fmi3_names(message: str) -> str:
-    """``message`` with the FMI 2.0 function names replaced by FMI 3.0's."""
+    """``message`` with the FMI 2.0 function and type names replaced by FMI 3.0's."""
+    message = _FMI2_TYPES.sub(lambda m: f"is {_FMI3_TYPES[m.group(1)]}, not {_FMI3_TYPES[m.group(2)]}", message)
     return _FMI2_WORD.sub(lambda m: _FMI3_NAMES[m.group(1)], message)
 
 

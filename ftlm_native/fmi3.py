@@ -70,13 +70,13 @@ def variables_header(name: str, token: str) -> str:
            "#ifndef FMI3_VARIABLES_H", "#define FMI3_VARIABLES_H", "",
            f'#define FMI3_INSTANTIATION_TOKEN "{token}"',
            f"#define VR_TIME {time.value_reference}", "",
-           "/* array outputs: views of scalar outputs (value reference, size, elements) */",
+           "/* array outputs: views of scalar outputs (name, value reference, size, elements) */",
            f"#define N_ARRAY_OUTPUTS {len(arrays)}",
            "static const ArrayOutput ARRAY_OUTPUTS[N_ARRAY_OUTPUTS + 1] = {"]
     for v in arrays:
-        out.append(f"    {{{v.value_reference}, {len(v.elements)}, {{{', '.join(map(str, v.elements))}}}}},"
-                   f"  /* {v.name} */")
-    out += ["    {0, 0, {0}}  /* end */", "};", "", "#endif /* FMI3_VARIABLES_H */", ""]
+        elements = ", ".join(map(str, v.elements))
+        out.append(f'    {{"{v.name}", {v.value_reference}, {len(v.elements)}, {{{elements}}}}},')
+    out += ["    {NULL, 0, 0, {0}}  /* end */", "};", "", "#endif /* FMI3_VARIABLES_H */", ""]
     return "\n".join(out)
 
 

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from c_host_tools import C_HOST_DIR, compile_native_host, unpack
+from c_host_tools import C_HOST_DIR, compile_native_host, needs_valgrind, unpack
 from fmu_tools import OpenedFMU, OpenedFMU3
 from ftlm_native.build import NATIVE_MODELS
 
@@ -47,12 +47,12 @@ def native(tmp_path_factory):
 def probe(native, tmp_path_factory):
     exe = compile_native_host(C_HOST_DIR / "state_probe.c", tmp_path_factory.mktemp("probe") / "state_probe")
 
-    def run(name, model, fmi):
+    def run(name, model, fmi, valgrind=()):
         u = native(model, fmi)[1]
         o = native(OTHER[model], fmi)[1]
         t = native(model, 5 - fmi)[1]
-        proc = subprocess.run([str(exe), name, str(fmi), str(u.library), u.guid, str(o.library), o.guid,
-                               str(t.library), t.guid], capture_output=True, text=True, timeout=120)
+        proc = subprocess.run([*valgrind, str(exe), name, str(fmi), str(u.library), u.guid, str(o.library), o.guid,
+                               str(t.library), t.guid], capture_output=True, text=True, timeout=600)
         assert proc.returncode == 0 and proc.stdout.rstrip().endswith("done"), \
             f"{name} on {model} FMI {fmi}: exit {proc.returncode}\n{proc.stdout[-2000:]}\n{proc.stderr[-2000:]}"
         calls, logs = {}, []
@@ -122,6 +122,16 @@ def test_a_state_of_another_instance_of_the_model_is_accepted_and_freed_only_by_
 def test_an_instance_freed_twice_is_logged_not_freed_again(probe, model, fmi):
     calls, logs = probe("free-instance-twice", model, fmi)
     assert _errors(logs) == [f"fmi{fmi}FreeInstance: the instance was freed already: not freed again"]
+
+
+@needs_valgrind
+@pytest.mark.parametrize("fmi", [2, 3])
+def test_valgrind_no_probe_reads_or_frees_memory_that_is_not_the_fmus(probe, fmi):
+    """The refusals touch no freed or foreign memory (the registry is checked before a pointer
+    is read) and leak nothing: valgrind's invalid reads, writes, frees and definite leaks."""
+    valgrind = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite", "-q"]
+    for name in [*REFUSED, "other-instance-state", "free-instance-twice", "serialized-round-trip"]:
+        probe(name, "FixedTimeControllerNative", fmi, valgrind)   # asserts exit 0 and "done"
 
 
 @pytest.mark.parametrize("fmi", [2, 3])

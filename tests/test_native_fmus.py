@@ -125,7 +125,7 @@ def test_native_plant_reports_bad_input_and_parameter(product):
         fmu.initialize()
         with pytest.raises(FMICallException):
             fmu.slave.setReal([fmu.vr["theta1"]], [1.0])
-        assert "output theta1 cannot be set" in fmu.log_text()
+        assert "fmi2SetReal: theta1 is an output (outputs cannot be set): nothing set" in fmu.log_text()
     finally:
         fmu.close()
 

@@ -186,9 +186,9 @@ def test_unknown_value_references_are_logged_not_fatal(plant):
     try:
         fmu.initialize()
         fmu.slave.setReal([99999], [1.0])
-        assert "setReal: unknown value reference 99999" in _errors(fmu)[-1]
+        assert "fmi2SetReal: unknown value reference 99999: nothing set" in _errors(fmu)[-1]
         value = fmu.slave.getReal([99999])
-        assert math.isnan(value[0]) and "getReal: unknown value reference 99999" in _errors(fmu)[-1]
+        assert math.isnan(value[0]) and "fmi2GetReal: unknown value reference 99999: call ignored" in _errors(fmu)[-1]
         _run(fmu, 3)                                         # the instance is unharmed
     finally:
         fmu.close()

@@ -21,8 +21,11 @@
  *
  * All values live in inst->values[vr] (Integer and Boolean as doubles).
  * Errors: every problem is logged (category "logStatusError") with the
- * variable's name and the call returns fmi2Error; the instance then accepts
- * only fmi2Reset, fmi2Terminate and fmi2FreeInstance.
+ * variable's name and the call returns fmi2Error. After a failed step or
+ * initialization the instance accepts only fmi2Reset, fmi2Terminate and
+ * fmi2FreeInstance; a refused get or set or FMU-state call changes nothing and
+ * the instance stays usable. FMU states are checked against the registry of
+ * slave_common.h before they are read, and can be serialized.
  */
 #ifndef FTLM_FMI2_SLAVE_H
 #define FTLM_FMI2_SLAVE_H
@@ -37,6 +40,7 @@ typedef fmi2Status SlaveStatus;
 #define SLAVE_WARNING fmi2Warning
 #define SLAVE_ERROR fmi2Error
 #define SLAVE_FMI "fmi2"
+#define SLAVE_TYPE_NAMES {"Real", "Integer", "Boolean"}
 typedef struct { fmi2CallbackFunctions cb; } SlaveHost;
 
 #endif
@@ -123,7 +127,10 @@ static fmi2Status check_vrs(Instance *inst, const char *func, const fmi2ValueRef
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetReal", vr, nvr, 0, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetReal", vr, nvr, 0, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = NAN;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetReal") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]];
     return fmi2OK;
@@ -132,7 +139,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetInteger", vr, nvr, 1, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetInteger", vr, nvr, 1, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = 0;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetInteger") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = (fmi2Integer)inst->values[vr[i]];
     return fmi2OK;
@@ -141,16 +151,31 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetBoolean", vr, nvr, 2, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetBoolean", vr, nvr, 2, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = fmi2False;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetBoolean") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]] != 0.0;
     return fmi2OK;
 }
 
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    (void)value;
+/* the pythonfmu adapter's words: "<name or unknown value reference N>: this FMU has no String variable" */
+static fmi2Status no_strings(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
+                             const char *outcome) {
     if (nvr == 0) return fmi2OK;
-    return fail((Instance *)c, "fmi2GetString", "no String variable (value reference %u)", (unsigned)vr[0]);
+    if (!vr) return refuse(inst, func, "NULL value reference array");
+    if (vr[0] < N_VARIABLES)
+        return refuse(inst, func, "%s%s: this FMU has no String variable; %s", VARIABLES[vr[0]].name,
+                      nvr > 1 ? ", ..." : "", outcome);
+    return refuse(inst, func, "unknown value reference %u%s: this FMU has no String variable; %s", (unsigned)vr[0],
+                  nvr > 1 ? ", ..." : "", outcome);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    size_t i;
+    if (value) for (i = 0; i < nvr; i++) value[i] = "";
+    return no_strings((Instance *)c, "fmi2GetString", vr, nvr, "call ignored");
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
@@ -181,8 +206,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
     (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail((Instance *)c, "fmi2SetString", "no String variable (value reference %u)", (unsigned)vr[0]);
+    return no_strings((Instance *)c, "fmi2SetString", vr, nvr, "nothing set");
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {

@@ -15,9 +15,10 @@
  * The behaviour is fmi2_slave.h's (slave_common.h is the code of both): the same state
  * checks, the same lazily computed outputs of a feedthrough model, the same messages
  * (with FMI 3.0 function names),
- * fmi3Error and a log line naming the variable for a non-finite input, an invalid
- * parameter or an output set by the host; the instance then accepts only fmi3Reset,
- * fmi3Terminate and fmi3FreeInstance.
+ * fmi3Error and a log line naming the variable for a non-finite input or an invalid
+ * parameter (the instance then accepts only fmi3Reset, fmi3Terminate and
+ * fmi3FreeInstance) and for a refused get or set, such as an output set by the host or
+ * an array read with the wrong nValues (an error of that call only).
  * Co-simulation in step mode only: no event mode, clocks, early return or
  * intermediate update.
  */
@@ -33,10 +34,12 @@ typedef fmi3Status SlaveStatus;
 #define SLAVE_WARNING fmi3Warning
 #define SLAVE_ERROR fmi3Error
 #define SLAVE_FMI "fmi3"
+#define SLAVE_TYPE_NAMES {"Float64", "Int32", "Boolean"}
 typedef struct { fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message; } SlaveHost;
 
 #define MAX_ARRAY_ELEMENTS 2
 typedef struct {
+    const char *name;
     unsigned int vr;  /* value reference of the array output */
     size_t n;         /* its elements: the scalar outputs below */
     unsigned int elements[MAX_ARRAY_ELEMENTS];
@@ -140,71 +143,99 @@ fmi3Status fmi3Reset(fmi3Instance c) {
     return fmi3OK;
 }
 
-/* Check a get or set of type `type` (0 Float64, 1 Int32, 2 Boolean) and count the values it moves. */
+/* Check a get or set of type `type` (0 Float64, 1 Int32, 2 Boolean) and count the values it
+   moves (an array output counts its elements) into *count. */
 static fmi3Status check_vrs(Instance *inst, const char *func, const fmi3ValueReference vr[], size_t nvr,
-                            size_t nValues, int type, int setting) {
-    size_t i, count = 0;
+                            int type, int setting, size_t *count) {
+    size_t i;
+    *count = 0;
     if (check_access(inst, func, vr, nvr) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {
         const ArrayOutput *array = array_output(vr[i]);
         if (vr[i] == VR_TIME || array) {
-            const char *name = array ? "array output" : "time";
+            const char *name = array ? array->name : "time";
             if (type != 0)
-                return fail(inst, func, "value reference %u (%s) has type Float64", (unsigned)vr[i], name);
-            if (setting) return fail(inst, func, "value reference %u (%s) cannot be set", (unsigned)vr[i], name);
-            count += array ? array->n : 1;
+                return refuse(inst, func, "%s (value reference %u) is Float64, not %s: %s", name, (unsigned)vr[i],
+                              TYPE_NAMES[type], setting ? "nothing set" : "call ignored");
+            if (setting) return refuse(inst, func, "%s (value reference %u) cannot be set: nothing set", name,
+                                       (unsigned)vr[i]);
+            *count += array ? array->n : 1;
             continue;
         }
         if (check_variable(inst, func, vr[i], type, setting) != fmi3OK) return fmi3Error;
-        count++;
+        (*count)++;
     }
-    if (count != nValues)
-        return fail(inst, func, "%u values for %u value references (expected %u)", (unsigned)nValues,
-                    (unsigned)nvr, (unsigned)count);
     return fmi3OK;
+}
+
+/* nValues must be the number of serialized values: every element of an array counts (FMI 3.0,
+   "Getting and Setting Variable Values"). A get with another count writes the values that
+   fit and returns fmi3Error for this call only: the instance stays usable (a host that reads
+   an array as one value gets its first element and an error, not a poisoned instance). */
+static fmi3Status wrong_count(Instance *inst, const char *func, size_t nValues, size_t count, int setting) {
+    char outcome[80];
+    if (setting) snprintf(outcome, sizeof outcome, "nothing set");
+    else if (nValues < count) snprintf(outcome, sizeof outcome, "only the first %lu written", (unsigned long)nValues);
+    else snprintf(outcome, sizeof outcome, "%lu written, the rest of the array untouched", (unsigned long)count);
+    return refuse(inst, func, "nValues = %lu, but the value references have %lu values (an array counts all its "
+                  "elements): %s", (unsigned long)nValues, (unsigned long)count, outcome);
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i, j, k = 0;
-    if (check_vrs(inst, "fmi3GetFloat64", vr, nvr, nValues, 0, 0) != fmi3OK) return fmi3Error;
+    size_t i, j, k = 0, count;
+    if (check_vrs(inst, "fmi3GetFloat64", vr, nvr, 0, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = NAN;   /* never garbage */
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetFloat64") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) {
+    if (count > 0 && !value) return refuse(inst, "fmi3GetFloat64", "NULL value array");
+    for (i = 0; i < nvr && k < nValues; i++) {
         const ArrayOutput *array;
         if (vr[i] < N_VARIABLES) value[k++] = inst->values[vr[i]];
         else if (vr[i] == VR_TIME) value[k++] = inst->time;
         else if ((array = array_output(vr[i])) != NULL)
-            for (j = 0; j < array->n; j++) value[k++] = inst->values[array->elements[j]];
+            for (j = 0; j < array->n && k < nValues; j++) value[k++] = inst->values[array->elements[j]];
     }
+    if (count != nValues) return wrong_count(inst, "fmi3GetFloat64", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 value[],
                         size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3GetInt32", vr, nvr, nValues, 1, 0) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3GetInt32", vr, nvr, 1, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = 0;
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetInt32") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) value[i] = (fmi3Int32)inst->values[vr[i]];
+    for (i = 0; i < nvr && i < nValues; i++) value[i] = (fmi3Int32)inst->values[vr[i]];
+    if (count != nValues) return wrong_count(inst, "fmi3GetInt32", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3GetBoolean", vr, nvr, nValues, 2, 0) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3GetBoolean", vr, nvr, 2, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = fmi3False;
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetBoolean") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]] != 0.0;
+    for (i = 0; i < nvr && i < nValues; i++) value[i] = inst->values[vr[i]] != 0.0;
+    if (count != nValues) return wrong_count(inst, "fmi3GetBoolean", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetFloat64", vr, nvr, nValues, 0, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetFloat64", vr, nvr, 0, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetFloat64", nValues, count, 1);
     /* non-finite inputs are refused in fmi3DoStep, parameters in fmi3ExitInitializationMode */
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = value[i];
     if (nvr > 0) inst->outputs_stale = 1;
@@ -214,8 +245,9 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 value[],
                         size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetInt32", vr, nvr, nValues, 1, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetInt32", vr, nvr, 1, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetInt32", nValues, count, 1);
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = (double)value[i];
     return fmi3OK;
 }
@@ -223,25 +255,37 @@ fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetBoolean", vr, nvr, nValues, 2, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetBoolean", vr, nvr, 2, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetBoolean", nValues, count, 1);
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = value[i] ? 1.0 : 0.0;
     return fmi3OK;
 }
 
-/* The types our models have no variables of: any value reference is unknown. */
-#define NO_VARIABLES_OF_TYPE(func, type_name)                                                          \
+/* The types our models have no variables of: the pythonfmu3 adapter's words ("<name or unknown
+   value reference N>: this FMU has no <type> variable; call ignored"). */
+static fmi3Status no_variables(Instance *inst, const char *func, const char *type_name,
+                               const fmi3ValueReference vr[], size_t nvr, int setting) {
+    const char *outcome = setting ? "nothing set" : "call ignored";
+    if (nvr == 0) return fmi3OK;
+    if (!vr) return refuse(inst, func, "NULL value reference array");
+    if (vr[0] < N_VARIABLES)
+        return refuse(inst, func, "%s%s: this FMU has no %s variable; %s", VARIABLES[vr[0]].name,
+                      nvr > 1 ? ", ..." : "", type_name, outcome);
+    return refuse(inst, func, "unknown value reference %u%s: this FMU has no %s variable; %s", (unsigned)vr[0],
+                  nvr > 1 ? ", ..." : "", type_name, outcome);
+}
+#define NO_VARIABLES_OF_TYPE(func, type_name, setting)                                                 \
     static fmi3Status func##_none(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr) {          \
-        if (nvr == 0) return fmi3OK;                                                                   \
-        return fail((Instance *)c, #func, "no " type_name " variable (value reference %u)", (unsigned)vr[0]); \
+        return no_variables((Instance *)c, #func, type_name, vr, nvr, setting);                         \
     }
 #define GETTER_OF_NO_TYPE(func, type_name, ctype)                                                      \
-    NO_VARIABLES_OF_TYPE(func, type_name)                                                              \
+    NO_VARIABLES_OF_TYPE(func, type_name, 0)                                                            \
     fmi3Status func(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, ctype value[], size_t nValues) { \
         (void)value; (void)nValues; return func##_none(c, vr, nvr);                                    \
     }
 #define SETTER_OF_NO_TYPE(func, type_name, ctype)                                                      \
-    NO_VARIABLES_OF_TYPE(func, type_name)                                                              \
+    NO_VARIABLES_OF_TYPE(func, type_name, 1)                                                            \
     fmi3Status func(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const ctype value[], size_t nValues) { \
         (void)value; (void)nValues; return func##_none(c, vr, nvr);                                    \
     }
@@ -263,10 +307,10 @@ SETTER_OF_NO_TYPE(fmi3SetUInt32, "UInt32", fmi3UInt32)
 SETTER_OF_NO_TYPE(fmi3SetInt64, "Int64", fmi3Int64)
 SETTER_OF_NO_TYPE(fmi3SetUInt64, "UInt64", fmi3UInt64)
 SETTER_OF_NO_TYPE(fmi3SetString, "String", fmi3String)
-NO_VARIABLES_OF_TYPE(fmi3GetBinary, "Binary")
-NO_VARIABLES_OF_TYPE(fmi3SetBinary, "Binary")
-NO_VARIABLES_OF_TYPE(fmi3GetClock, "Clock")
-NO_VARIABLES_OF_TYPE(fmi3SetClock, "Clock")
+NO_VARIABLES_OF_TYPE(fmi3GetBinary, "Binary", 0)
+NO_VARIABLES_OF_TYPE(fmi3SetBinary, "Binary", 1)
+NO_VARIABLES_OF_TYPE(fmi3GetClock, "Clock", 0)
+NO_VARIABLES_OF_TYPE(fmi3SetClock, "Clock", 1)
 
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, size_t sizes[],
                          fmi3Binary value[], size_t nValues) {

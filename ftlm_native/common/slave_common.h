@@ -2,7 +2,8 @@
  * The part of our table-driven co-simulation slave that is the same in FMI 2.0 and
  * FMI 3.0 (our own code): the instance, its state checks, logging, the lazily computed
  * outputs of a feedthrough model, the argument checks of a get or set, the
- * communication-point rule of a step and the FMU state copies. fmi2_slave.h and
+ * communication-point rule of a step, the registry of live instances and FMU states,
+ * the FMU state copies and their serialization. fmi2_slave.h and
  * fmi3_slave.h include it and keep only their binding: the FMI functions with their
  * types, and what one version has and the other has not.
  *
@@ -12,6 +13,7 @@
  *   SLAVE_FMI                             "fmi2" or "fmi3": the prefix of the FMI function names
  *                                         in our messages
  *   SlaveHost                             a struct of the host's callbacks (Instance.host)
+ *   SLAVE_TYPE_NAMES                      the names of its types Real, Integer, Boolean in messages
  * and, after including it, defines
  *   static void host_log(const SlaveHost *host, const char *instance_name, SlaveStatus status,
  *                        const char *category, const char *message);
@@ -193,13 +195,19 @@ static void log_msg(Instance *inst, SlaveStatus status, const char *fmt, ...) {
              buf);
 }
 
-static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) {
+static SlaveStatus log_call_error(Instance *inst, const char *func, const char *fmt, va_list ap) {
     char buf[900];
+    vsnprintf(buf, sizeof buf, fmt, ap);
+    log_msg(inst, SLAVE_ERROR, "%s: %s", func, buf);
+    return SLAVE_ERROR;
+}
+
+/* An error after which the instance accepts only Reset, Terminate and FreeInstance. */
+static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) {
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    log_call_error(inst, func, fmt, ap);
     va_end(ap);
-    log_msg(inst, SLAVE_ERROR, "%s: %s", func, buf);
     inst->state = ST_ERROR;
     return SLAVE_ERROR;
 }
@@ -207,12 +215,10 @@ static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) 
 /* An error of this call only: logged, the instance unchanged and usable (a call with bad
    arguments that did nothing, such as setting a state that is not one of ours). */
 static SlaveStatus refuse(Instance *inst, const char *func, const char *fmt, ...) {
-    char buf[900];
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(buf, sizeof buf, fmt, ap);
+    log_call_error(inst, func, fmt, ap);
     va_end(ap);
-    log_msg(inst, SLAVE_ERROR, "%s: %s", func, buf);
     return SLAVE_ERROR;
 }
 
@@ -340,27 +346,35 @@ static SlaveStatus exit_initialization(Instance *inst) {
     return SLAVE_OK;
 }
 
-/* The checks every get and set starts with, before its value references. */
+/* The checks every get and set starts with, before its value references. A refused get
+   or set is an error of that call only (fmi*Error, logged): the instance stays usable, as
+   the pythonfmu twins' (docs/interop.md, "Twins that answer alike"). */
 static SlaveStatus check_access(Instance *inst, const char *func, const void *vr, size_t nvr) {
     if (inst->state == ST_ERROR || inst->state == ST_TERMINATED)
-        return fail(inst, func, "called after an error or " SLAVE_FMI "Terminate");
-    if (nvr > 0 && !vr) return fail(inst, func, "NULL value reference array");
+        return refuse(inst, func, "called after an error or " SLAVE_FMI "Terminate");
+    if (nvr > 0 && !vr) return refuse(inst, func, "NULL value reference array");
     return SLAVE_OK;
 }
 
+static const char *const TYPE_NAMES[3] = SLAVE_TYPE_NAMES;
+
 /* A get or set (`setting`) of type `type` (0 Real/Float64, 1 Integer/Int32, 2 Boolean) of
    the table's variable `vr`: it must exist, have that type and, to be set, be an input or
-   a parameter before ExitInitializationMode. */
+   a parameter before ExitInitializationMode. The messages are the pythonfmu adapter's
+   (fmu_src/adapter_core.py), word for word. */
 static SlaveStatus check_variable(Instance *inst, const char *func, unsigned int vr, int type, int setting) {
-    if (vr >= N_VARIABLES) return fail(inst, func, "unknown value reference %u", vr);
+    const char *outcome = setting ? "nothing set" : "call ignored";
+    if (vr >= N_VARIABLES) return refuse(inst, func, "unknown value reference %u: %s", vr, outcome);
     if (VARIABLES[vr].type != type)
-        return fail(inst, func, "variable %s (value reference %u) has another type", VARIABLES[vr].name, vr);
+        return refuse(inst, func, "%s (value reference %u) is %s, not %s: %s", VARIABLES[vr].name, vr,
+                      TYPE_NAMES[VARIABLES[vr].type], TYPE_NAMES[type], outcome);
     if (setting) {
         int caus = VARIABLES[vr].causality;
-        if (caus == 1) return fail(inst, func, "output %s cannot be set", VARIABLES[vr].name);
+        if (caus == 1)
+            return refuse(inst, func, "%s is an output (outputs cannot be set): nothing set", VARIABLES[vr].name);
         if (caus == 2 && inst->state == ST_STEP)
-            return fail(inst, func, "parameter %s has variability fixed: it can only be set "
-                        "before " SLAVE_FMI "ExitInitializationMode", VARIABLES[vr].name);
+            return refuse(inst, func, "%s is a parameter with variability fixed: it can only be set before "
+                          SLAVE_FMI "ExitInitializationMode: nothing set", VARIABLES[vr].name);
     }
     return SLAVE_OK;
 }
