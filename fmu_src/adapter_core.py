@@ -369,7 +369,7 @@ class AdapterSlave:
 
     def _refuse_set(self, call, vrs, vtype):
         if self.terminated:
-            self.log_error(f"set {self._names(vrs)} after fmi2Terminate: ignored")
+            self.log_error(f"{call}: {self._names(vrs)}: called after fmi2Terminate: nothing set")
             return
         why = []
         for vr in vrs:

@@ -146,7 +146,7 @@ def test_calls_after_terminate_are_refused_naming_the_call(plant):
         last = fmu.get(*PLANT_OUT)
         fmu.slave.terminate()
         fmu.slave.setReal([fmu.vr["tau1"]], [3.0])          # FMI: not allowed after terminate
-        assert "set tau1 after fmi2Terminate: ignored" in _errors(fmu)[-1]
+        assert "fmi2SetReal: tau1: called after fmi2Terminate: nothing set" in _errors(fmu)[-1]
         with pytest.raises(FMICallException) as raised:
             fmu.slave.doStep(5 * DT, DT)
         assert raised.value.status == 2 and "after fmi2Terminate" in _errors(fmu)[-1]

@@ -102,6 +102,20 @@ def _answers(path, fmi, steps=20):
             fmu.slave.doStep(k * DT, DT)   # raises unless OK: the instance is usable
             rows.append(fmu.get(*outputs))
         assert not [t for level, t in fmu.messages if level >= ERROR][len(sum((a[1] for a in answers.values()), [])):]
+        # after fmi*Terminate: the getters answer (the Terminated state allows them), a set is refused
+        fmu.slave.terminate()
+        settable = next(v for v in fmu.description.modelVariables if v.causality in ("input", "parameter")
+                        and v.type == real)
+        set_real = fmu.slave.setReal if fmi == 2 else fmu.slave.setFloat64
+        for label, call in (("get outputs after terminate", lambda: rows.append(fmu.get(*outputs))),
+                            ("set after terminate", lambda: set_real([settable.valueReference], [0.25]))):
+            before = len(fmu.messages)
+            try:
+                call()
+                status = 0
+            except FMICallException as error:
+                status = error.status
+            answers[label] = (status, [text for level, text in fmu.messages[before:] if level >= ERROR])
     finally:
         fmu.close()
         second.close()
@@ -119,10 +133,10 @@ def test_twins_log_the_same_line_and_step_on_alike(twins, python, native, fmi):
     for label in python_answers:
         p_status, p_lines = python_answers[label]
         n_status, n_lines = native_answers[label]
-        if label == "set the state of another instance of the model":   # allowed: both take it
-            assert (p_status, p_lines, n_status, n_lines) == (0, [], 0, []), label
+        if label in ("set the state of another instance of the model", "get outputs after terminate"):
+            assert (p_status, p_lines, n_status, n_lines) == (0, [], 0, []), label   # allowed: both answer
             continue
         assert n_status == ERROR, (label, native_answers[label])    # the standard's answer
         assert p_status == 0, (label, python_answers[label])        # pythonfmu's only non-fatal one
         assert len(n_lines) == 1 and n_lines == p_lines, (label, p_lines, n_lines)
-    assert python_rows == native_rows   # both instances step on, bit for bit alike
+    assert python_rows == native_rows   # both instances step on, bit for bit alike, and read alike after

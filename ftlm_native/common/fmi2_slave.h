@@ -118,7 +118,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
 static fmi2Status check_vrs(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
                             int type, int setting) {
     size_t i;
-    if (check_access(inst, func, vr, nvr) != fmi2OK) return fmi2Error;
+    if (check_access(inst, func, vr, nvr, setting) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++)
         if (check_variable(inst, func, vr[i], type, setting) != fmi2OK) return fmi2Error;
     return fmi2OK;
@@ -160,16 +160,14 @@ fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
     return fmi2OK;
 }
 
-/* the pythonfmu adapter's words: "<name or unknown value reference N>: this FMU has no String variable" */
+/* the pythonfmu adapter's words: "<names>: this FMU has no String variable; call ignored" */
 static fmi2Status no_strings(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
                              const char *outcome) {
+    char names[400];
     if (nvr == 0) return fmi2OK;
     if (!vr) return refuse(inst, func, "NULL value reference array");
-    if (vr[0] < N_VARIABLES)
-        return refuse(inst, func, "%s%s: this FMU has no String variable; %s", VARIABLES[vr[0]].name,
-                      nvr > 1 ? ", ..." : "", outcome);
-    return refuse(inst, func, "unknown value reference %u%s: this FMU has no String variable; %s", (unsigned)vr[0],
-                  nvr > 1 ? ", ..." : "", outcome);
+    return refuse(inst, func, "%s: this FMU has no String variable; %s", names_of(vr, nvr, names, sizeof names),
+                  outcome);
 }
 
 fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {

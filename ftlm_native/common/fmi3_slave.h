@@ -149,7 +149,7 @@ static fmi3Status check_vrs(Instance *inst, const char *func, const fmi3ValueRef
                             int type, int setting, size_t *count) {
     size_t i;
     *count = 0;
-    if (check_access(inst, func, vr, nvr) != fmi3OK) return fmi3Error;
+    if (check_access(inst, func, vr, nvr, setting) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {
         const ArrayOutput *array = array_output(vr[i]);
         if (vr[i] == VR_TIME || array) {
@@ -266,14 +266,11 @@ fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t 
    value reference N>: this FMU has no <type> variable; call ignored"). */
 static fmi3Status no_variables(Instance *inst, const char *func, const char *type_name,
                                const fmi3ValueReference vr[], size_t nvr, int setting) {
-    const char *outcome = setting ? "nothing set" : "call ignored";
+    char names[400];
     if (nvr == 0) return fmi3OK;
     if (!vr) return refuse(inst, func, "NULL value reference array");
-    if (vr[0] < N_VARIABLES)
-        return refuse(inst, func, "%s%s: this FMU has no %s variable; %s", VARIABLES[vr[0]].name,
-                      nvr > 1 ? ", ..." : "", type_name, outcome);
-    return refuse(inst, func, "unknown value reference %u%s: this FMU has no %s variable; %s", (unsigned)vr[0],
-                  nvr > 1 ? ", ..." : "", type_name, outcome);
+    return refuse(inst, func, "%s: this FMU has no %s variable; %s", names_of(vr, nvr, names, sizeof names),
+                  type_name, setting ? "nothing set" : "call ignored");
 }
 #define NO_VARIABLES_OF_TYPE(func, type_name, setting)                                                 \
     static fmi3Status func##_none(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr) {          \

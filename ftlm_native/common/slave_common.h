@@ -346,13 +346,33 @@ static SlaveStatus exit_initialization(Instance *inst) {
     return SLAVE_OK;
 }
 
+/* The variables' names for a message, as the pythonfmu adapter writes them (AdapterSlave._names):
+   "tau1, unknown value reference 9999", cut at the buffer's end. */
+static const char *names_of(const unsigned int *vr, size_t nvr, char *buf, size_t size) {
+    size_t i, used = 0;
+    buf[0] = '\0';
+    for (i = 0; i < nvr && used + 1 < size; i++) {
+        int n = vr[i] < N_VARIABLES ? snprintf(buf + used, size - used, "%s%s", i ? ", " : "", VARIABLES[vr[i]].name)
+                                    : snprintf(buf + used, size - used, "%sunknown value reference %u", i ? ", " : "",
+                                               vr[i]);
+        if (n < 0) break;
+        used += (size_t)n;
+    }
+    return buf;
+}
+
 /* The checks every get and set starts with, before its value references. A refused get
    or set is an error of that call only (fmi*Error, logged): the instance stays usable, as
-   the pythonfmu twins' (docs/interop.md, "Twins that answer alike"). */
-static SlaveStatus check_access(Instance *inst, const char *func, const void *vr, size_t nvr) {
-    if (inst->state == ST_ERROR || inst->state == ST_TERMINATED)
-        return refuse(inst, func, "called after an error or " SLAVE_FMI "Terminate");
+   the pythonfmu twins' (docs/interop.md, "Twins that answer alike"). After Terminate the
+   getters still answer (FMI 2.0 and 3.0 allow them in the Terminated state). */
+static SlaveStatus check_access(Instance *inst, const char *func, const unsigned int *vr, size_t nvr,
+                                int setting) {
+    char names[400];
     if (nvr > 0 && !vr) return refuse(inst, func, "NULL value reference array");
+    if (inst->state == ST_ERROR) return refuse(inst, func, "called after an error");
+    if (inst->state == ST_TERMINATED && setting)
+        return refuse(inst, func, "%s: called after " SLAVE_FMI "Terminate: nothing set", names_of(vr, nvr, names,
+                      sizeof names));
     return SLAVE_OK;
 }
 
