@@ -60,6 +60,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
     (void)n; (void)cats;
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     ((Instance *)c)->logging = on;
     return fmi2OK;
 }
@@ -90,6 +91,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
                                fmi2Boolean stopDef, fmi2Real stop) {
     Instance *inst = (Instance *)c;
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi2SetupExperiment", "called in the wrong state");
     inst->time = start;
     return fmi2OK;
@@ -97,6 +99,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     Instance *inst = (Instance *)c;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi2EnterInitializationMode", "called in the wrong state");
     inst->state = ST_INIT;
     return fmi2OK;
@@ -105,11 +108,13 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return exit_initialization((Instance *)c); }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     ((Instance *)c)->state = ST_TERMINATED;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     reset_instance((Instance *)c);
     return fmi2OK;
 }
@@ -224,6 +229,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v)
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) {
     Instance *inst = (Instance *)c;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (s == fmi2LastSuccessfulTime) { *v = inst->time; return fmi2OK; }
     return no_status(inst, "fmi2GetRealStatus");
 }

@@ -70,6 +70,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cats[]) {
     (void)n; (void)cats;
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     ((Instance *)c)->logging = on;
     return fmi3OK;
 }
@@ -125,6 +126,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean tolDef, fmi3F
                                        fmi3Boolean stopDef, fmi3Float64 stop) {
     Instance *inst = (Instance *)c;
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi3Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi3EnterInitializationMode", "called in the wrong state");
     inst->time = start;
     inst->state = ST_INIT;
@@ -134,11 +136,13 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean tolDef, fmi3F
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return exit_initialization((Instance *)c); }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     ((Instance *)c)->state = ST_TERMINATED;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     reset_instance((Instance *)c);
     return fmi3OK;
 }

@@ -195,6 +195,10 @@ static void log_msg(Instance *inst, SlaveStatus status, const char *fmt, ...) {
              buf);
 }
 
+/* The instance's magic number: a call on an instance that was freed (while its memory still
+   shows the FREED number) returns an error without using anything in it, its logger included. */
+#define NOT_A_LIVE_INSTANCE(inst) (!(inst) || (inst)->magic != INSTANCE_LIVE)
+
 static SlaveStatus log_call_error(Instance *inst, const char *func, const char *fmt, va_list ap) {
     char buf[900];
     vsnprintf(buf, sizeof buf, fmt, ap);
@@ -205,6 +209,7 @@ static SlaveStatus log_call_error(Instance *inst, const char *func, const char *
 /* An error after which the instance accepts only Reset, Terminate and FreeInstance. */
 static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) {
     va_list ap;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     va_start(ap, fmt);
     log_call_error(inst, func, fmt, ap);
     va_end(ap);
@@ -216,6 +221,7 @@ static SlaveStatus fail(Instance *inst, const char *func, const char *fmt, ...) 
    arguments that did nothing, such as setting a state that is not one of ours). */
 static SlaveStatus refuse(Instance *inst, const char *func, const char *fmt, ...) {
     va_list ap;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     va_start(ap, fmt);
     log_call_error(inst, func, fmt, ap);
     va_end(ap);
@@ -334,6 +340,7 @@ static void reset_instance(Instance *inst) {
 static SlaveStatus exit_initialization(Instance *inst) {
     const char *func = SLAVE_FMI "ExitInitializationMode";
     const char *problem;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (inst->state != ST_INIT) return fail(inst, func, "called in the wrong state");
     problem = model_configure(inst);
     if (problem) return fail(inst, func, "invalid parameter: %s", problem);
@@ -368,6 +375,7 @@ static const char *names_of(const unsigned int *vr, size_t nvr, char *buf, size_
 static SlaveStatus check_access(Instance *inst, const char *func, const unsigned int *vr, size_t nvr,
                                 int setting) {
     char names[400];
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (nvr > 0 && !vr) return refuse(inst, func, "NULL value reference array");
     if (inst->state == ST_ERROR) return refuse(inst, func, "called after an error");
     if (inst->state == ST_TERMINATED && setting)
@@ -405,6 +413,7 @@ static SlaveStatus do_step(Instance *inst, double t, double h) {
     const char *func = SLAVE_FMI "DoStep";
     const char *problem;
     int i;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (inst->state != ST_STEP) return fail(inst, func, "called before initialization or after an error");
     if (!(h > 0.0 && finite_value(h)))
         return fail(inst, func, "communication step size %g must be finite and > 0", h);
@@ -532,6 +541,7 @@ static FmuState *own_state(Instance *inst, const char *func, void *s) {
 
 static SlaveStatus get_state(Instance *inst, const char *func, void **s) {
     FmuState *state;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s) return refuse(inst, func, "NULL FMUState pointer");
     state = *s ? own_state(inst, func, *s) : new_state(inst, func);
     if (!state) return SLAVE_ERROR;
@@ -541,6 +551,7 @@ static SlaveStatus get_state(Instance *inst, const char *func, void **s) {
 }
 
 static SlaveStatus set_state(Instance *inst, const char *func, const void *s) {
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     const FmuState *state = readable_state(inst, func, s, ": the instance is unchanged");
     if (!state) return SLAVE_ERROR;
     if (state->payload.state < ST_INSTANTIATED || state->payload.state > ST_ERROR)
@@ -557,6 +568,7 @@ static SlaveStatus set_state(Instance *inst, const char *func, const void *s) {
 static SlaveStatus free_state(Instance *inst, const char *func, void **s) {
     int k;
     FmuState *state;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s || !*s) return SLAVE_OK;   /* freeing NULL does nothing, as free(NULL) */
     registry_lock();
     k = set_index(&live_states, *s);
@@ -587,6 +599,7 @@ static uint64_t fnv1a64(const unsigned char *bytes, size_t n) {
 #define SERIAL_SIZE (SERIAL_HEADER_SIZE + sizeof(StatePayload) + 8)
 
 static SlaveStatus serialized_state_size(Instance *inst, const char *func, const void *s, size_t *n) {
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (!n) return refuse(inst, func, "NULL size pointer");
     if (!readable_state(inst, func, s, "")) return SLAVE_ERROR;
     *n = SERIAL_SIZE;
@@ -595,10 +608,12 @@ static SlaveStatus serialized_state_size(Instance *inst, const char *func, const
 
 static SlaveStatus serialize_state(Instance *inst, const char *func, const void *s, unsigned char *bytes,
                                    size_t n) {
-    const FmuState *state = readable_state(inst, func, s, "");
+    const FmuState *state;
     uint64_t hash;
     uint32_t word;
     unsigned char *p = bytes;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    state = readable_state(inst, func, s, "");
     if (!state) return SLAVE_ERROR;
     if (!bytes) return refuse(inst, func, "NULL byte array");
     if (n != SERIAL_SIZE)
@@ -623,6 +638,7 @@ static SlaveStatus deserialize_state(Instance *inst, const char *func, const uns
     uint64_t hash;
     const char *problem;
     FmuState *state;
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s) return refuse(inst, func, "NULL FMUState pointer");
     if (!bytes && n > 0) return refuse(inst, func, "NULL byte array");
     if (n < SERIAL_HEADER_SIZE || memcmp(bytes, SERIAL_MAGIC, 8) != 0)
