@@ -1,4 +1,4 @@
-"""Reliability of our FMUs under bad input and misuse (issue 9, item 1; docs/reliability.md).
+"""Reliability of our FMUs under bad input and misuse (docs/reliability.md, section 1).
 
 Extends tests/test_fmu_plant.py and tests/test_fmu_controllers.py (non-finite
 inputs, invalid parameters, bad step sizes, doStep before initialization,
