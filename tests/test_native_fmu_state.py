@@ -124,13 +124,23 @@ def test_an_instance_freed_twice_is_logged_not_freed_again(probe, model, fmi):
     assert _errors(logs) == [f"fmi{fmi}FreeInstance: the instance was freed already: not freed again"]
 
 
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("model", NATIVE_MODELS)
+def test_state_calls_on_a_freed_instance_are_errors_that_read_nothing_of_it(probe, model, fmi):
+    # the instance is looked up in the registry, not read: nothing is logged (its logger is gone)
+    calls, logs = probe("state-calls-on-a-freed-instance", model, fmi)
+    assert calls == {"get": OK, "free-state-of-freed": ERROR, "set-state-of-freed": ERROR}, (calls, logs)
+    assert not _errors(logs)
+
+
 @needs_valgrind
 @pytest.mark.parametrize("fmi", [2, 3])
 def test_valgrind_no_probe_reads_or_frees_memory_that_is_not_the_fmus(probe, fmi):
     """The refusals touch no freed or foreign memory (the registry is checked before a pointer
     is read) and leak nothing: valgrind's invalid reads, writes, frees and definite leaks."""
     valgrind = ["valgrind", "--error-exitcode=99", "--leak-check=full", "--errors-for-leak-kinds=definite", "-q"]
-    for name in [*REFUSED, "other-instance-state", "free-instance-twice", "serialized-round-trip"]:
+    for name in [*REFUSED, "other-instance-state", "free-instance-twice", "state-calls-on-a-freed-instance",
+                 "serialized-round-trip"]:
         probe(name, "FixedTimeControllerNative", fmi, valgrind)   # asserts exit 0 and "done"
 
 

@@ -181,6 +181,10 @@ static int is_live(PointerSet *set, const void *p) {
     return live;
 }
 
+/* The FMU-state calls are rare: they look the instance up in the registry instead of reading
+   its magic number, so that a state call on a freed instance reads nothing of it. */
+#define NOT_A_REGISTERED_INSTANCE(inst) (!is_live(&live_instances, (inst)))
+
 
 
 static void log_msg(Instance *inst, SlaveStatus status, const char *fmt, ...) {
@@ -541,7 +545,7 @@ static FmuState *own_state(Instance *inst, const char *func, void *s) {
 
 static SlaveStatus get_state(Instance *inst, const char *func, void **s) {
     FmuState *state;
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s) return refuse(inst, func, "NULL FMUState pointer");
     state = *s ? own_state(inst, func, *s) : new_state(inst, func);
     if (!state) return SLAVE_ERROR;
@@ -551,7 +555,7 @@ static SlaveStatus get_state(Instance *inst, const char *func, void **s) {
 }
 
 static SlaveStatus set_state(Instance *inst, const char *func, const void *s) {
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     const FmuState *state = readable_state(inst, func, s, ": the instance is unchanged");
     if (!state) return SLAVE_ERROR;
     if (state->payload.state < ST_INSTANTIATED || state->payload.state > ST_ERROR)
@@ -568,7 +572,7 @@ static SlaveStatus set_state(Instance *inst, const char *func, const void *s) {
 static SlaveStatus free_state(Instance *inst, const char *func, void **s) {
     int k;
     FmuState *state;
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s || !*s) return SLAVE_OK;   /* freeing NULL does nothing, as free(NULL) */
     registry_lock();
     k = set_index(&live_states, *s);
@@ -599,7 +603,7 @@ static uint64_t fnv1a64(const unsigned char *bytes, size_t n) {
 #define SERIAL_SIZE (SERIAL_HEADER_SIZE + sizeof(StatePayload) + 8)
 
 static SlaveStatus serialized_state_size(Instance *inst, const char *func, const void *s, size_t *n) {
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     if (!n) return refuse(inst, func, "NULL size pointer");
     if (!readable_state(inst, func, s, "")) return SLAVE_ERROR;
     *n = SERIAL_SIZE;
@@ -612,7 +616,7 @@ static SlaveStatus serialize_state(Instance *inst, const char *func, const void 
     uint64_t hash;
     uint32_t word;
     unsigned char *p = bytes;
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     state = readable_state(inst, func, s, "");
     if (!state) return SLAVE_ERROR;
     if (!bytes) return refuse(inst, func, "NULL byte array");
@@ -638,7 +642,7 @@ static SlaveStatus deserialize_state(Instance *inst, const char *func, const uns
     uint64_t hash;
     const char *problem;
     FmuState *state;
-    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (NOT_A_REGISTERED_INSTANCE(inst)) return SLAVE_ERROR;
     if (!s) return refuse(inst, func, "NULL FMUState pointer");
     if (!bytes && n > 0) return refuse(inst, func, "NULL byte array");
     if (n < SERIAL_HEADER_SIZE || memcmp(bytes, SERIAL_MAGIC, 8) != 0)

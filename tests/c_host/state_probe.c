@@ -1,6 +1,7 @@
 /* A C host for tests that misuses FMU states and instances on purpose: each run makes one
  * probe (a second free, a freed, foreign or another model's state, the other FMI version's
- * state, a byte string that is truncated or corrupted) against one native FMU, and prints
+ * state, a byte string that is truncated or corrupted, a state call on a freed instance)
+ * against one native FMU, and prints
  * what the FMU answered. No Python in it: the calls are the raw FMI calls a C importer makes.
  *
  *   state_probe PROBE FMI VERSION LIBRARY ID  [OTHER_LIBRARY OTHER_ID]  [TWIN_LIBRARY TWIN_ID]
@@ -208,6 +209,14 @@ int main(int argc, char **argv) {
         free_instance(&api, c);
         free_instance(&api, c);
         report("freed-twice", 0);
+        printf("done\n");
+        return 0;
+    } else if (!strcmp(probe, "state-calls-on-a-freed-instance")) {
+        report("get", get_state(&api, c, &s));   /* freed with the instance */
+        free_instance(&api, c);
+        s2 = s;
+        report("free-state-of-freed", free_state(&api, c, &s2));
+        report("set-state-of-freed", set_state(&api, c, s));
         printf("done\n");
         return 0;
     } else if (!strcmp(probe, "serialized-foreign")) {
