@@ -72,6 +72,17 @@ def _calls(fmu, fmi, other_instance_state):
     return calls
 
 
+def _answer(fmu, call):
+    """(the call's status, the lines it logged at status Error)."""
+    before = len(fmu.messages)
+    try:
+        call()
+        status = 0
+    except FMICallException as error:
+        status = error.status
+    return status, [text for level, text in fmu.messages[before:] if level >= ERROR]
+
+
 def _answers(path, fmi, steps=20):
     """label -> (status, the lines logged at status Error), then the outputs after `steps` steps."""
     from fmpy import extract
@@ -86,13 +97,7 @@ def _answers(path, fmi, steps=20):
         second.initialize(START)
         state = second.slave.getFMUstate() if fmi == 2 else second.slave.getFMUState()
         for label, call in _calls(fmu, fmi, state):
-            before = len(fmu.messages)
-            try:
-                call()
-                status = 0
-            except FMICallException as error:
-                status = error.status
-            answers[label] = (status, [text for level, text in fmu.messages[before:] if level >= ERROR])
+            answers[label] = _answer(fmu, call)
         (second.slave.freeFMUstate if fmi == 2 else second.slave.freeFMUState)(state)
         real = "Real" if fmi == 2 else "Float64"
         outputs = [v.name for v in fmu.description.modelVariables
@@ -101,7 +106,8 @@ def _answers(path, fmi, steps=20):
         for k in range(steps):
             fmu.slave.doStep(k * DT, DT)   # raises unless OK: the instance is usable
             rows.append(fmu.get(*outputs))
-        assert not [t for level, t in fmu.messages if level >= ERROR][len(sum((a[1] for a in answers.values()), [])):]
+        logged = sum(len(lines) for _, lines in answers.values())
+        assert not [t for level, t in fmu.messages if level >= ERROR][logged:]   # the steps logged no error
         # after fmi*Terminate: the getters answer (the Terminated state allows them), a set is refused
         fmu.slave.terminate()
         settable = next(v for v in fmu.description.modelVariables if v.causality in ("input", "parameter")
@@ -109,13 +115,7 @@ def _answers(path, fmi, steps=20):
         set_real = fmu.slave.setReal if fmi == 2 else fmu.slave.setFloat64
         for label, call in (("get outputs after terminate", lambda: rows.append(fmu.get(*outputs))),
                             ("set after terminate", lambda: set_real([settable.valueReference], [0.25]))):
-            before = len(fmu.messages)
-            try:
-                call()
-                status = 0
-            except FMICallException as error:
-                status = error.status
-            answers[label] = (status, [text for level, text in fmu.messages[before:] if level >= ERROR])
+            answers[label] = _answer(fmu, call)
     finally:
         fmu.close()
         second.close()
