@@ -42,7 +42,7 @@ def model_description_text(name: str) -> tuple[str, str]:
             model_name=name, instantiation_token=token, description=spec["description"],
             generation_tool=generation_tool("ftlm_native"), variables=variables(name),
             feedthrough=bool(spec.get("feedthrough", False)), units=models.UNITS,
-            needs_execution_tool=False))
+            needs_execution_tool=False, can_serialize_fmu_state=True))
 
     token = token_for(text(""))
     return text(token), token
@@ -70,13 +70,13 @@ def variables_header(name: str, token: str) -> str:
            "#ifndef FMI3_VARIABLES_H", "#define FMI3_VARIABLES_H", "",
            f'#define FMI3_INSTANTIATION_TOKEN "{token}"',
            f"#define VR_TIME {time.value_reference}", "",
-           "/* array outputs: views of scalar outputs (value reference, size, elements) */",
+           "/* array outputs: views of scalar outputs (name, value reference, size, elements) */",
            f"#define N_ARRAY_OUTPUTS {len(arrays)}",
            "static const ArrayOutput ARRAY_OUTPUTS[N_ARRAY_OUTPUTS + 1] = {"]
     for v in arrays:
-        out.append(f"    {{{v.value_reference}, {len(v.elements)}, {{{', '.join(map(str, v.elements))}}}}},"
-                   f"  /* {v.name} */")
-    out += ["    {0, 0, {0}}  /* end */", "};", "", "#endif /* FMI3_VARIABLES_H */", ""]
+        elements = ", ".join(map(str, v.elements))
+        out.append(f'    {{"{v.name}", {v.value_reference}, {len(v.elements)}, {{{elements}}}}},')
+    out += ["    {NULL, 0, 0, {0}}  /* end */", "};", "", "#endif /* FMI3_VARIABLES_H */", ""]
     return "\n".join(out)
 
 

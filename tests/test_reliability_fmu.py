@@ -1,4 +1,4 @@
-"""Reliability of our FMUs under bad input and misuse (issue 9, item 1; docs/reliability.md).
+"""Reliability of our FMUs under bad input and misuse (docs/reliability.md, section 1).
 
 Extends tests/test_fmu_plant.py and tests/test_fmu_controllers.py (non-finite
 inputs, invalid parameters, bad step sizes, doStep before initialization,
@@ -146,7 +146,7 @@ def test_calls_after_terminate_are_refused_naming_the_call(plant):
         last = fmu.get(*PLANT_OUT)
         fmu.slave.terminate()
         fmu.slave.setReal([fmu.vr["tau1"]], [3.0])          # FMI: not allowed after terminate
-        assert "set tau1 after fmi2Terminate: ignored" in _errors(fmu)[-1]
+        assert "fmi2SetReal: tau1: called after fmi2Terminate: nothing set" in _errors(fmu)[-1]
         with pytest.raises(FMICallException) as raised:
             fmu.slave.doStep(5 * DT, DT)
         assert raised.value.status == 2 and "after fmi2Terminate" in _errors(fmu)[-1]
@@ -186,9 +186,9 @@ def test_unknown_value_references_are_logged_not_fatal(plant):
     try:
         fmu.initialize()
         fmu.slave.setReal([99999], [1.0])
-        assert "setReal: unknown value reference 99999" in _errors(fmu)[-1]
+        assert "fmi2SetReal: unknown value reference 99999: nothing set" in _errors(fmu)[-1]
         value = fmu.slave.getReal([99999])
-        assert math.isnan(value[0]) and "getReal: unknown value reference 99999" in _errors(fmu)[-1]
+        assert math.isnan(value[0]) and "fmi2GetReal: unknown value reference 99999: call ignored" in _errors(fmu)[-1]
         _run(fmu, 3)                                         # the instance is unharmed
     finally:
         fmu.close()

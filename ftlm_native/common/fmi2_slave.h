@@ -21,8 +21,11 @@
  *
  * All values live in inst->values[vr] (Integer and Boolean as doubles).
  * Errors: every problem is logged (category "logStatusError") with the
- * variable's name and the call returns fmi2Error; the instance then accepts
- * only fmi2Reset, fmi2Terminate and fmi2FreeInstance.
+ * variable's name and the call returns fmi2Error. After a failed step or
+ * initialization the instance accepts only fmi2Reset, fmi2Terminate and
+ * fmi2FreeInstance; a refused get or set or FMU-state call changes nothing and
+ * the instance stays usable. FMU states are checked against the registry of
+ * slave_common.h before they are read, and can be serialized.
  */
 #ifndef FTLM_FMI2_SLAVE_H
 #define FTLM_FMI2_SLAVE_H
@@ -37,16 +40,18 @@ typedef fmi2Status SlaveStatus;
 #define SLAVE_WARNING fmi2Warning
 #define SLAVE_ERROR fmi2Error
 #define SLAVE_FMI "fmi2"
-#define SLAVE_HOST_FIELDS fmi2CallbackFunctions cb;
+#define SLAVE_TYPE_NAMES {"Real", "Integer", "Boolean"}
+typedef struct { fmi2CallbackFunctions cb; } SlaveHost;
 
 #endif
 
 #include "slave_common.h"
 
-static void host_log(Instance *inst, fmi2Status status, const char *category, const char *message) {
-    if (!inst->cb.logger) return;
+static void host_log(const SlaveHost *host, const char *instance_name, fmi2Status status, const char *category,
+                     const char *message) {
+    if (!host->cb.logger) return;
     /* the message goes through "%s": no format characters of ours reach the host's printf */
-    inst->cb.logger(inst->cb.componentEnvironment, inst->name, status, category, "%s", message);
+    host->cb.logger(host->cb.componentEnvironment, instance_name, status, category, "%s", message);
 }
 
 /* ------------------------------------------------------------------ FMI API */
@@ -55,6 +60,7 @@ const char *fmi2GetVersion(void) { return fmi2Version; }
 
 fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const fmi2String cats[]) {
     (void)n; (void)cats;
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     ((Instance *)c)->logging = on;
     return fmi2OK;
 }
@@ -62,7 +68,7 @@ fmi2Status fmi2SetDebugLogging(fmi2Component c, fmi2Boolean on, size_t n, const 
 fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2String guid,
                               fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
-    Instance *inst;
+    SlaveHost host;
     (void)resourceLocation; (void)visible;
     if (!functions || !functions->logger) return NULL;
     if (fmuType != fmi2CoSimulation) {
@@ -75,9 +81,8 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                           "%s", "fmi2Instantiate: GUID does not match " MODEL_GUID);
         return NULL;
     }
-    inst = new_instance(instanceName, loggingOn);
-    if (inst) inst->cb = *functions;
-    return inst;
+    host.cb = *functions;
+    return new_instance(instanceName, loggingOn, &host);
 }
 
 void fmi2FreeInstance(fmi2Component c) { free_instance((Instance *)c); }
@@ -86,6 +91,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
                                fmi2Boolean stopDef, fmi2Real stop) {
     Instance *inst = (Instance *)c;
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi2SetupExperiment", "called in the wrong state");
     inst->time = start;
     return fmi2OK;
@@ -93,6 +99,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component c, fmi2Boolean tolDef, fmi2Real tol
 
 fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
     Instance *inst = (Instance *)c;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi2EnterInitializationMode", "called in the wrong state");
     inst->state = ST_INIT;
     return fmi2OK;
@@ -101,11 +108,13 @@ fmi2Status fmi2EnterInitializationMode(fmi2Component c) {
 fmi2Status fmi2ExitInitializationMode(fmi2Component c) { return exit_initialization((Instance *)c); }
 
 fmi2Status fmi2Terminate(fmi2Component c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     ((Instance *)c)->state = ST_TERMINATED;
     return fmi2OK;
 }
 
 fmi2Status fmi2Reset(fmi2Component c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi2Error;
     reset_instance((Instance *)c);
     return fmi2OK;
 }
@@ -114,7 +123,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
 static fmi2Status check_vrs(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
                             int type, int setting) {
     size_t i;
-    if (check_access(inst, func, vr, nvr) != fmi2OK) return fmi2Error;
+    if (check_access(inst, func, vr, nvr, setting) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++)
         if (check_variable(inst, func, vr[i], type, setting) != fmi2OK) return fmi2Error;
     return fmi2OK;
@@ -123,7 +132,10 @@ static fmi2Status check_vrs(Instance *inst, const char *func, const fmi2ValueRef
 fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Real value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetReal", vr, nvr, 0, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetReal", vr, nvr, 0, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = NAN;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetReal") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]];
     return fmi2OK;
@@ -132,7 +144,10 @@ fmi2Status fmi2GetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nv
 fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Integer value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetInteger", vr, nvr, 1, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetInteger", vr, nvr, 1, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = 0;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetInteger") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = (fmi2Integer)inst->values[vr[i]];
     return fmi2OK;
@@ -141,16 +156,29 @@ fmi2Status fmi2GetInteger(fmi2Component c, const fmi2ValueReference vr[], size_t
 fmi2Status fmi2GetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[]) {
     Instance *inst = (Instance *)c;
     size_t i;
-    if (check_vrs(inst, "fmi2GetBoolean", vr, nvr, 2, 0) != fmi2OK) return fmi2Error;
+    if (check_vrs(inst, "fmi2GetBoolean", vr, nvr, 2, 0) != fmi2OK) {
+        if (value) for (i = 0; i < nvr; i++) value[i] = fmi2False;   /* never garbage */
+        return fmi2Error;
+    }
     if (refresh_outputs(inst, "fmi2GetBoolean") != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]] != 0.0;
     return fmi2OK;
 }
 
-fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
-    (void)value;
+/* the pythonfmu adapter's words: "<names>: this FMU has no String variable; call ignored" */
+static fmi2Status no_strings(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
+                             const char *outcome) {
+    char names[400];
     if (nvr == 0) return fmi2OK;
-    return fail((Instance *)c, "fmi2GetString", "no String variable (value reference %u)", (unsigned)vr[0]);
+    if (!vr) return refuse(inst, func, "NULL value reference array");
+    return refuse(inst, func, "%s: this FMU has no String variable; %s", names_of(vr, nvr, names, sizeof names),
+                  outcome);
+}
+
+fmi2Status fmi2GetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, fmi2String value[]) {
+    size_t i;
+    if (value) for (i = 0; i < nvr; i++) value[i] = "";
+    return no_strings((Instance *)c, "fmi2GetString", vr, nvr, "call ignored");
 }
 
 fmi2Status fmi2SetReal(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2Real value[]) {
@@ -181,8 +209,7 @@ fmi2Status fmi2SetBoolean(fmi2Component c, const fmi2ValueReference vr[], size_t
 
 fmi2Status fmi2SetString(fmi2Component c, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[]) {
     (void)value;
-    if (nvr == 0) return fmi2OK;
-    return fail((Instance *)c, "fmi2SetString", "no String variable (value reference %u)", (unsigned)vr[0]);
+    return no_strings((Instance *)c, "fmi2SetString", vr, nvr, "nothing set");
 }
 
 fmi2Status fmi2DoStep(fmi2Component c, fmi2Real t, fmi2Real h, fmi2Boolean noSetPrior) {
@@ -202,6 +229,7 @@ fmi2Status fmi2GetStatus(fmi2Component c, const fmi2StatusKind s, fmi2Status *v)
 }
 fmi2Status fmi2GetRealStatus(fmi2Component c, const fmi2StatusKind s, fmi2Real *v) {
     Instance *inst = (Instance *)c;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi2Error;
     if (s == fmi2LastSuccessfulTime) { *v = inst->time; return fmi2OK; }
     return no_status(inst, "fmi2GetRealStatus");
 }
@@ -233,18 +261,16 @@ fmi2Status fmi2SetFMUstate(fmi2Component c, fmi2FMUstate s) {
     return set_state((Instance *)c, "fmi2SetFMUstate", s);
 }
 fmi2Status fmi2FreeFMUstate(fmi2Component c, fmi2FMUstate *s) {
-    (void)c;
-    free_state(s);
-    return fmi2OK;
+    return free_state((Instance *)c, "fmi2FreeFMUstate", s);
 }
 fmi2Status fmi2SerializedFMUstateSize(fmi2Component c, fmi2FMUstate s, size_t *n) {
-    (void)s; (void)n; return fail((Instance *)c, "fmi2SerializedFMUstateSize", "not supported");
+    return serialized_state_size((Instance *)c, "fmi2SerializedFMUstateSize", s, n);
 }
 fmi2Status fmi2SerializeFMUstate(fmi2Component c, fmi2FMUstate s, fmi2Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return fail((Instance *)c, "fmi2SerializeFMUstate", "not supported");
+    return serialize_state((Instance *)c, "fmi2SerializeFMUstate", s, (unsigned char *)b, n);
 }
 fmi2Status fmi2DeSerializeFMUstate(fmi2Component c, const fmi2Byte b[], size_t n, fmi2FMUstate *s) {
-    (void)s; (void)b; (void)n; return fail((Instance *)c, "fmi2DeSerializeFMUstate", "not supported");
+    return deserialize_state((Instance *)c, "fmi2DeSerializeFMUstate", (const unsigned char *)b, n, s);
 }
 fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReference u[], size_t nu,
                                         const fmi2ValueReference z[], size_t nz, const fmi2Real dv[], fmi2Real dz[]) {

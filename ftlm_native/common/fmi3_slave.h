@@ -15,11 +15,12 @@
  * The behaviour is fmi2_slave.h's (slave_common.h is the code of both): the same state
  * checks, the same lazily computed outputs of a feedthrough model, the same messages
  * (with FMI 3.0 function names),
- * fmi3Error and a log line naming the variable for a non-finite input, an invalid
- * parameter or an output set by the host; the instance then accepts only fmi3Reset,
- * fmi3Terminate and fmi3FreeInstance.
- * Co-simulation in step mode only: no event mode, clocks, early return,
- * intermediate update or serialized FMU state.
+ * fmi3Error and a log line naming the variable for a non-finite input or an invalid
+ * parameter (the instance then accepts only fmi3Reset, fmi3Terminate and
+ * fmi3FreeInstance) and for a refused get or set, such as an output set by the host or
+ * an array read with the wrong nValues (an error of that call only).
+ * Co-simulation in step mode only: no event mode, clocks, early return or
+ * intermediate update.
  */
 #ifndef FTLM_FMI3_SLAVE_H
 #define FTLM_FMI3_SLAVE_H
@@ -33,10 +34,12 @@ typedef fmi3Status SlaveStatus;
 #define SLAVE_WARNING fmi3Warning
 #define SLAVE_ERROR fmi3Error
 #define SLAVE_FMI "fmi3"
-#define SLAVE_HOST_FIELDS fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message;
+#define SLAVE_TYPE_NAMES {"Float64", "Int32", "Boolean"}
+typedef struct { fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message; } SlaveHost;
 
 #define MAX_ARRAY_ELEMENTS 2
 typedef struct {
+    const char *name;
     unsigned int vr;  /* value reference of the array output */
     size_t n;         /* its elements: the scalar outputs below */
     unsigned int elements[MAX_ARRAY_ELEMENTS];
@@ -47,10 +50,12 @@ typedef struct {
 #include "slave_common.h"
 #include "fmi3_variables.h"
 
-static void host_log(Instance *inst, fmi3Status status, const char *category, const char *message) {
-    if (!inst->log_message) return;
+static void host_log(const SlaveHost *host, const char *instance_name, fmi3Status status, const char *category,
+                     const char *message) {
+    (void)instance_name;   /* FMI 3.0's callback has the instance environment instead */
+    if (!host->log_message) return;
     /* FMI 3.0 passes the finished message (no printf format): nothing to escape */
-    inst->log_message(inst->environment, status, category, message);
+    host->log_message(host->environment, status, category, message);
 }
 
 static const ArrayOutput *array_output(fmi3ValueReference vr) {
@@ -65,6 +70,7 @@ const char *fmi3GetVersion(void) { return fmi3Version; }
 
 fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const fmi3String cats[]) {
     (void)n; (void)cats;
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     ((Instance *)c)->logging = on;
     return fmi3OK;
 }
@@ -75,7 +81,7 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                                          size_t nRequired, fmi3InstanceEnvironment environment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    Instance *inst;
+    SlaveHost host;
     /* no events, no early return and no intermediate update ever happen: the flags change nothing */
     (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed; (void)required;
     (void)nRequired; (void)intermediateUpdate;
@@ -85,12 +91,9 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
                    "fmi3InstantiateCoSimulation: instantiationToken does not match " FMI3_INSTANTIATION_TOKEN);
         return NULL;
     }
-    inst = new_instance(instanceName, loggingOn);
-    if (inst) {
-        inst->environment = environment;
-        inst->log_message = logMessage;
-    }
-    return inst;
+    host.environment = environment;
+    host.log_message = logMessage;
+    return new_instance(instanceName, loggingOn, &host);
 }
 
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
@@ -123,6 +126,7 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean tolDef, fmi3F
                                        fmi3Boolean stopDef, fmi3Float64 stop) {
     Instance *inst = (Instance *)c;
     (void)tolDef; (void)tol; (void)stopDef; (void)stop;
+    if (NOT_A_LIVE_INSTANCE(inst)) return fmi3Error;
     if (inst->state != ST_INSTANTIATED) return fail(inst, "fmi3EnterInitializationMode", "called in the wrong state");
     inst->time = start;
     inst->state = ST_INIT;
@@ -132,80 +136,110 @@ fmi3Status fmi3EnterInitializationMode(fmi3Instance c, fmi3Boolean tolDef, fmi3F
 fmi3Status fmi3ExitInitializationMode(fmi3Instance c) { return exit_initialization((Instance *)c); }
 
 fmi3Status fmi3Terminate(fmi3Instance c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     ((Instance *)c)->state = ST_TERMINATED;
     return fmi3OK;
 }
 
 fmi3Status fmi3Reset(fmi3Instance c) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
     reset_instance((Instance *)c);
     return fmi3OK;
 }
 
-/* Check a get or set of type `type` (0 Float64, 1 Int32, 2 Boolean) and count the values it moves. */
+/* Check a get or set of type `type` (0 Float64, 1 Int32, 2 Boolean) and count the values it
+   moves (an array output counts its elements) into *count. */
 static fmi3Status check_vrs(Instance *inst, const char *func, const fmi3ValueReference vr[], size_t nvr,
-                            size_t nValues, int type, int setting) {
-    size_t i, count = 0;
-    if (check_access(inst, func, vr, nvr) != fmi3OK) return fmi3Error;
+                            int type, int setting, size_t *count) {
+    size_t i;
+    *count = 0;
+    if (check_access(inst, func, vr, nvr, setting) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {
         const ArrayOutput *array = array_output(vr[i]);
         if (vr[i] == VR_TIME || array) {
-            const char *name = array ? "array output" : "time";
+            const char *name = array ? array->name : "time";
             if (type != 0)
-                return fail(inst, func, "value reference %u (%s) has type Float64", (unsigned)vr[i], name);
-            if (setting) return fail(inst, func, "value reference %u (%s) cannot be set", (unsigned)vr[i], name);
-            count += array ? array->n : 1;
+                return refuse(inst, func, "%s (value reference %u) is Float64, not %s: %s", name, (unsigned)vr[i],
+                              TYPE_NAMES[type], setting ? "nothing set" : "call ignored");
+            if (setting) return refuse(inst, func, "%s (value reference %u) cannot be set: nothing set", name,
+                                       (unsigned)vr[i]);
+            *count += array ? array->n : 1;
             continue;
         }
         if (check_variable(inst, func, vr[i], type, setting) != fmi3OK) return fmi3Error;
-        count++;
+        (*count)++;
     }
-    if (count != nValues)
-        return fail(inst, func, "%u values for %u value references (expected %u)", (unsigned)nValues,
-                    (unsigned)nvr, (unsigned)count);
     return fmi3OK;
+}
+
+/* nValues must be the number of serialized values: every element of an array counts (FMI 3.0,
+   "Getting and Setting Variable Values"). A get with another count writes the values that
+   fit and returns fmi3Error for this call only: the instance stays usable (a host that reads
+   an array as one value gets its first element and an error, not a poisoned instance). */
+static fmi3Status wrong_count(Instance *inst, const char *func, size_t nValues, size_t count, int setting) {
+    char outcome[80];
+    if (setting) snprintf(outcome, sizeof outcome, "nothing set");
+    else if (nValues < count) snprintf(outcome, sizeof outcome, "only the first %lu written", (unsigned long)nValues);
+    else snprintf(outcome, sizeof outcome, "%lu written, the rest of the array untouched", (unsigned long)count);
+    return refuse(inst, func, "nValues = %lu, but the value references have %lu values (an array counts all its "
+                  "elements): %s", (unsigned long)nValues, (unsigned long)count, outcome);
 }
 
 fmi3Status fmi3GetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i, j, k = 0;
-    if (check_vrs(inst, "fmi3GetFloat64", vr, nvr, nValues, 0, 0) != fmi3OK) return fmi3Error;
+    size_t i, j, k = 0, count;
+    if (check_vrs(inst, "fmi3GetFloat64", vr, nvr, 0, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = NAN;   /* never garbage */
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetFloat64") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) {
+    if (count > 0 && !value) return refuse(inst, "fmi3GetFloat64", "NULL value array");
+    for (i = 0; i < nvr && k < nValues; i++) {
         const ArrayOutput *array;
         if (vr[i] < N_VARIABLES) value[k++] = inst->values[vr[i]];
         else if (vr[i] == VR_TIME) value[k++] = inst->time;
         else if ((array = array_output(vr[i])) != NULL)
-            for (j = 0; j < array->n; j++) value[k++] = inst->values[array->elements[j]];
+            for (j = 0; j < array->n && k < nValues; j++) value[k++] = inst->values[array->elements[j]];
     }
+    if (count != nValues) return wrong_count(inst, "fmi3GetFloat64", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Int32 value[],
                         size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3GetInt32", vr, nvr, nValues, 1, 0) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3GetInt32", vr, nvr, 1, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = 0;
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetInt32") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) value[i] = (fmi3Int32)inst->values[vr[i]];
+    for (i = 0; i < nvr && i < nValues; i++) value[i] = (fmi3Int32)inst->values[vr[i]];
+    if (count != nValues) return wrong_count(inst, "fmi3GetInt32", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3GetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Boolean value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3GetBoolean", vr, nvr, nValues, 2, 0) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3GetBoolean", vr, nvr, 2, 0, &count) != fmi3OK) {
+        if (value) for (i = 0; i < nValues; i++) value[i] = fmi3False;
+        return fmi3Error;
+    }
     if (refresh_outputs(inst, "fmi3GetBoolean") != fmi3OK) return fmi3Error;
-    for (i = 0; i < nvr; i++) value[i] = inst->values[vr[i]] != 0.0;
+    for (i = 0; i < nvr && i < nValues; i++) value[i] = inst->values[vr[i]] != 0.0;
+    if (count != nValues) return wrong_count(inst, "fmi3GetBoolean", nValues, count, 0);
     return fmi3OK;
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Float64 value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetFloat64", vr, nvr, nValues, 0, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetFloat64", vr, nvr, 0, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetFloat64", nValues, count, 1);
     /* non-finite inputs are refused in fmi3DoStep, parameters in fmi3ExitInitializationMode */
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = value[i];
     if (nvr > 0) inst->outputs_stale = 1;
@@ -215,8 +249,9 @@ fmi3Status fmi3SetFloat64(fmi3Instance c, const fmi3ValueReference vr[], size_t 
 fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Int32 value[],
                         size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetInt32", vr, nvr, nValues, 1, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetInt32", vr, nvr, 1, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetInt32", nValues, count, 1);
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = (double)value[i];
     return fmi3OK;
 }
@@ -224,25 +259,34 @@ fmi3Status fmi3SetInt32(fmi3Instance c, const fmi3ValueReference vr[], size_t nv
 fmi3Status fmi3SetBoolean(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const fmi3Boolean value[],
                           size_t nValues) {
     Instance *inst = (Instance *)c;
-    size_t i;
-    if (check_vrs(inst, "fmi3SetBoolean", vr, nvr, nValues, 2, 1) != fmi3OK) return fmi3Error;
+    size_t i, count;
+    if (check_vrs(inst, "fmi3SetBoolean", vr, nvr, 2, 1, &count) != fmi3OK) return fmi3Error;
+    if (count != nValues) return wrong_count(inst, "fmi3SetBoolean", nValues, count, 1);
     for (i = 0; i < nvr; i++) inst->values[vr[i]] = value[i] ? 1.0 : 0.0;
     return fmi3OK;
 }
 
-/* The types our models have no variables of: any value reference is unknown. */
-#define NO_VARIABLES_OF_TYPE(func, type_name)                                                          \
+/* The types our models have no variables of: the pythonfmu3 adapter's words ("<name or unknown
+   value reference N>: this FMU has no <type> variable; call ignored"). */
+static fmi3Status no_variables(Instance *inst, const char *func, const char *type_name,
+                               const fmi3ValueReference vr[], size_t nvr, int setting) {
+    char names[400];
+    if (nvr == 0) return fmi3OK;
+    if (!vr) return refuse(inst, func, "NULL value reference array");
+    return refuse(inst, func, "%s: this FMU has no %s variable; %s", names_of(vr, nvr, names, sizeof names),
+                  type_name, setting ? "nothing set" : "call ignored");
+}
+#define NO_VARIABLES_OF_TYPE(func, type_name, setting)                                                 \
     static fmi3Status func##_none(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr) {          \
-        if (nvr == 0) return fmi3OK;                                                                   \
-        return fail((Instance *)c, #func, "no " type_name " variable (value reference %u)", (unsigned)vr[0]); \
+        return no_variables((Instance *)c, #func, type_name, vr, nvr, setting);                         \
     }
 #define GETTER_OF_NO_TYPE(func, type_name, ctype)                                                      \
-    NO_VARIABLES_OF_TYPE(func, type_name)                                                              \
+    NO_VARIABLES_OF_TYPE(func, type_name, 0)                                                            \
     fmi3Status func(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, ctype value[], size_t nValues) { \
         (void)value; (void)nValues; return func##_none(c, vr, nvr);                                    \
     }
 #define SETTER_OF_NO_TYPE(func, type_name, ctype)                                                      \
-    NO_VARIABLES_OF_TYPE(func, type_name)                                                              \
+    NO_VARIABLES_OF_TYPE(func, type_name, 1)                                                            \
     fmi3Status func(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, const ctype value[], size_t nValues) { \
         (void)value; (void)nValues; return func##_none(c, vr, nvr);                                    \
     }
@@ -264,10 +308,10 @@ SETTER_OF_NO_TYPE(fmi3SetUInt32, "UInt32", fmi3UInt32)
 SETTER_OF_NO_TYPE(fmi3SetInt64, "Int64", fmi3Int64)
 SETTER_OF_NO_TYPE(fmi3SetUInt64, "UInt64", fmi3UInt64)
 SETTER_OF_NO_TYPE(fmi3SetString, "String", fmi3String)
-NO_VARIABLES_OF_TYPE(fmi3GetBinary, "Binary")
-NO_VARIABLES_OF_TYPE(fmi3SetBinary, "Binary")
-NO_VARIABLES_OF_TYPE(fmi3GetClock, "Clock")
-NO_VARIABLES_OF_TYPE(fmi3SetClock, "Clock")
+NO_VARIABLES_OF_TYPE(fmi3GetBinary, "Binary", 0)
+NO_VARIABLES_OF_TYPE(fmi3SetBinary, "Binary", 1)
+NO_VARIABLES_OF_TYPE(fmi3GetClock, "Clock", 0)
+NO_VARIABLES_OF_TYPE(fmi3SetClock, "Clock", 1)
 
 fmi3Status fmi3GetBinary(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, size_t sizes[],
                          fmi3Binary value[], size_t nValues) {
@@ -306,9 +350,16 @@ fmi3Status fmi3SetFMUState(fmi3Instance c, fmi3FMUState s) {
     return set_state((Instance *)c, "fmi3SetFMUState", s);
 }
 fmi3Status fmi3FreeFMUState(fmi3Instance c, fmi3FMUState *s) {
-    (void)c;
-    free_state(s);
-    return fmi3OK;
+    return free_state((Instance *)c, "fmi3FreeFMUState", s);
+}
+fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) {
+    return serialized_state_size((Instance *)c, "fmi3SerializedFMUStateSize", s, n);
+}
+fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) {
+    return serialize_state((Instance *)c, "fmi3SerializeFMUState", s, (unsigned char *)b, n);
+}
+fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) {
+    return deserialize_state((Instance *)c, "fmi3DeserializeFMUState", (const unsigned char *)b, n, s);
 }
 
 /* ---------------------------------------------- what this slave does not offer */
@@ -317,15 +368,6 @@ static fmi3Status unsupported(fmi3Instance c, const char *func, const char *why)
 }
 #define CS_ONLY "co-simulation in step mode only"
 
-fmi3Status fmi3SerializedFMUStateSize(fmi3Instance c, fmi3FMUState s, size_t *n) {
-    (void)s; (void)n; return unsupported(c, "fmi3SerializedFMUStateSize", "canSerializeFMUState=false");
-}
-fmi3Status fmi3SerializeFMUState(fmi3Instance c, fmi3FMUState s, fmi3Byte b[], size_t n) {
-    (void)s; (void)b; (void)n; return unsupported(c, "fmi3SerializeFMUState", "canSerializeFMUState=false");
-}
-fmi3Status fmi3DeserializeFMUState(fmi3Instance c, const fmi3Byte b[], size_t n, fmi3FMUState *s) {
-    (void)b; (void)n; (void)s; return unsupported(c, "fmi3DeserializeFMUState", "canSerializeFMUState=false");
-}
 fmi3Status fmi3GetDirectionalDerivative(fmi3Instance c, const fmi3ValueReference u[], size_t nu,
                                         const fmi3ValueReference k[], size_t nk, const fmi3Float64 seed[],
                                         size_t ns, fmi3Float64 sens[], size_t nsens) {
