@@ -41,7 +41,7 @@ def build_all(out_dir: Path, cross_check: bool = False, fmi_versions=FMI_VERSION
 def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> dict[str, Path]:
     from fmu_src.build import build_fmus
 
-    from ftlm_native.build import NATIVE_MODELS, build_native_fmus, c_compiler, compiler_name
+    from ftlm_native.build import NATIVE_MODELS, build_native_fmus, c_compiler, compiler_name, native_build_notice
 
     fmus: dict[int, dict[str, Path]] = {}
     for version in versions:
@@ -53,6 +53,8 @@ def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> d
         print(f"ftlm build: skipped the native FMUs {', '.join(NATIVE_MODELS)}: no C compiler "
               f"({compiler_name()!r} not found; set CC or install gcc); so also the SSPs "
               f"{', '.join(list(systems.NATIVE_SYSTEMS) + list(systems.FMI3_NATIVE_SYSTEMS))}", file=sys.stderr)
+    elif native_build_notice():   # a cross compiler is missing: the FMUs lack that platform
+        print(native_build_notice(), file=sys.stderr)
     products = {product_key(m, v): p for v in versions for m, p in fmus[v].items()}
     ssps: dict[int, dict[str, Path]] = {}
     for version in versions:

@@ -38,7 +38,11 @@ def second_build(tmp_path_factory, built_products):
 
 
 def test_two_builds_are_byte_identical(built_products, second_build):
-    for name in list(MODELS) + [f"fmi3:{m}" for m in MODELS] + list(SSPS):
+    from ftlm_native.build import NATIVE_MODELS
+
+    # the native FMUs too, with every platform's binary (built when their compilers are present)
+    native = [key for m in NATIVE_MODELS for key in (m, f"fmi3:{m}") if key in built_products]
+    for name in list(MODELS) + [f"fmi3:{m}" for m in MODELS] + list(SSPS) + native:
         assert built_products[name].read_bytes() == second_build[name].read_bytes(), name
 
 
