@@ -87,8 +87,11 @@ def build_parser() -> argparse.ArgumentParser:
     k = sub.add_parser("bench", help="benchmark the closed loop: ftlm run against the FMUs' own costs, fmpy, libcosim, floor")
     bench.add_arguments(k)
 
-    sub.add_parser("host-env", help="print the export lines a non-Python host needs to run our pythonfmu FMUs "
-                                    "(eval \"$(ftlm host-env)\"; docs/interop.md)")
+    h = sub.add_parser("host-env", help="print the export lines a non-Python host needs to run our pythonfmu FMUs "
+                                        "(eval \"$(ftlm host-env)\"; docs/interop.md)")
+    h.add_argument("--shell", choices=("posix", "powershell", "cmd"), default="posix",
+                   help="posix (default: export lines for eval), powershell (pipe to Out-String | "
+                        "Invoke-Expression) or cmd (save as a .cmd file and call it)")
     return p
 
 

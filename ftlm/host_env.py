@@ -19,6 +19,13 @@ master) therefore needs, for the Python whose numpy the FMUs should use:
 :func:`shell_lines` writes them as ``export`` lines for
 ``eval "$(ftlm host-env)"``. Tested with our C host (tests/c_host/fmi_host.c,
 tests/test_host_env.py); the recipe is in docs/interop.md.
+
+On Windows pythonfmu's DLL *is* linked, against ``python3.dll`` (the stable ABI), so
+there is nothing to preload: the folder of ``python3.dll`` goes first on ``PATH``, and
+PYTHONHOME, PYTHONPATH and PYTHONNOUSERSITE are the same as on Linux
+(:func:`windows_host_environment`). :func:`powershell_lines` and :func:`cmd_lines`
+write any environment for those two shells (``ftlm host-env --shell powershell|cmd``),
+every value quoted for that shell. Not run on Windows: we have no Windows CPython here.
 """
 from __future__ import annotations
 
@@ -28,11 +35,14 @@ import site
 import sys
 import sysconfig
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PureWindowsPath
 
 from ftlm_io.errors import FtlmError
 
-__all__ = ["HostEnvironment", "host_environment", "shell_lines", "environ_for_host", "find_libpython"]
+__all__ = ["HostEnvironment", "host_environment", "shell_lines", "environ_for_host", "find_libpython",
+           "windows_host_environment", "powershell_lines", "cmd_lines", "SHELLS"]
+
+SHELLS = ("posix", "powershell", "cmd")
 
 
 @dataclass(frozen=True)
@@ -41,8 +51,12 @@ class HostEnvironment:
 
     python: str  # the interpreter this describes (sys.executable)
     version: str  # e.g. "3.11.7"
-    libpython: Path
+    libpython: Path | PureWindowsPath   # Linux: the .so to preload; Windows: python3.dll, whose folder goes on PATH
     variables: dict[str, str] = field(default_factory=dict)  # PYTHONHOME, PYTHONPATH, ...
+
+    @property
+    def windows(self) -> bool:
+        return isinstance(self.libpython, PureWindowsPath)
 
 
 def _version_tag() -> str:
@@ -117,16 +131,25 @@ def _venv_site_packages() -> list[str]:
 
 
 def host_environment() -> HostEnvironment:
-    """What a non-Python host needs to run our pythonfmu FMUs with this interpreter (Linux)."""
-    if not sys.platform.startswith("linux"):
-        raise FtlmError(f"ftlm host-env supports Linux only (this is {sys.platform}); pythonfmu's FMUs ship "
-                        "Linux and Windows binaries, and on Windows the host needs the folder of python3.dll on "
-                        "PATH and PYTHONHOME instead")
+    """What a non-Python host needs to run our pythonfmu FMUs with this interpreter (Linux, Windows)."""
+    windows = sys.platform == "win32"
+    if not (windows or sys.platform.startswith("linux")):
+        raise FtlmError(f"ftlm host-env supports Linux and Windows (this is {sys.platform}); pythonfmu's FMUs ship "
+                        "Linux and Windows binaries only")
     try:
         import numpy  # noqa: F401  (the FMUs' one dependency outside their resources/)
     except ImportError:
         raise FtlmError(f"numpy is not importable from this Python ({sys.executable}); the FMUs need it: "
                         "pip install numpy, or run ftlm host-env with the Python that has it") from None
+    if windows:
+        dll = Path(sys.base_prefix) / "python3.dll"
+        if not dll.is_file():
+            raise FtlmError(f"this Python ({sys.executable}) has no {dll}: pythonfmu's Windows DLL loads python3.dll; "
+                            "use a python.org or conda CPython, or the native FMUs, which need no Python")
+        # on Windows site.getsitepackages() names the venv's root too: only the site-packages folders
+        return windows_host_environment(sys.executable, sys.version.split()[0], sys.base_prefix,
+                                        [p for p in _venv_site_packages() if Path(p).name.lower() == "site-packages"],
+                                        site.ENABLE_USER_SITE)
     variables = {"PYTHONHOME": sys.base_prefix}
     site_packages = _venv_site_packages()
     if site_packages:
@@ -154,6 +177,82 @@ def shell_lines(env: HostEnvironment) -> list[str]:
     return lines
 
 
+def windows_host_environment(python: str, version: str, base_prefix: str, site_packages: list[str],
+                             user_site: bool) -> HostEnvironment:
+    """What a Windows host needs for our pythonfmu FMUs with the CPython installed in ``base_prefix``
+    (its python3.dll there), run from a venv with ``site_packages`` ([] outside one): from the
+    arguments only, so that it can be tested anywhere."""
+    variables = {"PYTHONHOME": base_prefix}
+    if site_packages:
+        variables["PYTHONPATH"] = ";".join(site_packages)
+    if not user_site:
+        variables["PYTHONNOUSERSITE"] = "1"
+    return HostEnvironment(python=python, version=version, libpython=PureWindowsPath(base_prefix) / "python3.dll",
+                           variables=variables)
+
+
+def _assignments(env: HostEnvironment) -> list[tuple[str, str, str | None]]:
+    """(name, value, separator) of each variable: ``value`` replaces what ``name`` holds, or, with a
+    separator, goes before it. Linux: libpython is preloaded; Windows: python3.dll's folder leads PATH."""
+    separator = ";" if env.windows else ":"
+    first = ("PATH", str(env.libpython.parent), ";") if env.windows else ("LD_PRELOAD", str(env.libpython), ":")
+    return [first] + [(name, value, separator if name == "PYTHONPATH" else None)
+                      for name, value in env.variables.items()]
+
+
+def _comment(env: HostEnvironment) -> str:
+    # the version only: no path in a comment, where a line break in it would start a command
+    return ("ftlm host-env: a non-Python host running our pythonfmu FMUs with CPython "
+            + re.sub(r"[^0-9A-Za-z.+]", "", env.version))
+
+
+def _powershell_quoted(text: str) -> str:
+    """A PowerShell verbatim string: inside single quotes only a quote is special, written twice
+    (PowerShell takes the typographic single quotes for quotes too)."""
+    return "'" + re.sub("(['\u2018\u2019\u201a\u201b])", r"\1\1", text) + "'"
+
+
+def powershell_lines(env: HostEnvironment) -> list[str]:
+    """PowerShell lines for ``ftlm host-env --shell powershell | Out-String | Invoke-Expression``;
+    PATH (Windows), LD_PRELOAD (Linux) and PYTHONPATH keep what they held, after ours."""
+    lines = [f"# {_comment(env)}"]
+    for name, value, separator in _assignments(env):
+        if separator:
+            lines.append(f"$env:{name} = {_powershell_quoted(value)} + "
+                         f"$(if ($env:{name}) {{ {_powershell_quoted(separator)} + $env:{name} }})")
+        else:
+            lines.append(f"$env:{name} = {_powershell_quoted(value)}")
+    return lines
+
+
+def _cmd_value(name: str, text: str) -> str:
+    """``text`` inside ``set "NAME=..."`` of a batch file: the quotes keep & | < > ^ ( ) literal, and
+    a percent sign is written twice. A double quote or a line break cannot be written there (no
+    Windows path holds one): an error, never a silently different value."""
+    bad = sorted({c for c in text if c in '"\r\n\0'})
+    if bad:
+        raise FtlmError(f"ftlm host-env --shell cmd: {name} = {text!r} holds {', '.join(map(repr, bad))}, which a "
+                        "cmd.exe batch file cannot quote; use --shell powershell")
+    return text.replace("%", "%%")
+
+
+def cmd_lines(env: HostEnvironment) -> list[str]:
+    """cmd.exe lines for a batch file: ``ftlm host-env --shell cmd > ftlm-env.cmd``, then
+    ``call ftlm-env.cmd`` (delayed expansion off, cmd's default). PATH and PYTHONPATH keep what they
+    held, after ours."""
+    if not env.windows:
+        raise FtlmError("ftlm host-env --shell cmd: cmd.exe is a Windows shell and this Python is not a Windows "
+                        "one; run ftlm host-env with the Windows Python, or use --shell posix or powershell")
+    lines = [f"@rem {_comment(env)}"]
+    for name, value, separator in _assignments(env):
+        quoted = _cmd_value(name, value)
+        if separator:
+            lines.append(f'@if defined {name} (set "{name}={quoted}{separator}%{name}%") else (set "{name}={quoted}")')
+        else:
+            lines.append(f'@set "{name}={quoted}"')
+    return lines
+
+
 def environ_for_host(env: HostEnvironment, base: dict[str, str] | None = None) -> dict[str, str]:
     """``base`` (default: os.environ) with ``env`` applied as the shell lines would: for subprocess calls."""
     result = dict(os.environ if base is None else base)
@@ -166,6 +265,14 @@ def environ_for_host(env: HostEnvironment, base: dict[str, str] | None = None) -
 
 
 def run(args) -> int:
-    """``ftlm host-env``: print the export lines."""
-    print("\n".join(shell_lines(host_environment())))
+    """``ftlm host-env [--shell posix|powershell|cmd]``: print the lines that set the environment."""
+    shell = getattr(args, "shell", "posix")
+    env = host_environment()
+    if shell == "posix":
+        lines = shell_lines(env)
+    elif shell == "powershell":
+        lines = powershell_lines(env)
+    else:
+        lines = cmd_lines(env)
+    print("\n".join(lines))
     return 0

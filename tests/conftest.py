@@ -28,6 +28,26 @@ def built_products(tmp_path_factory):
     return build_all(tmp_path_factory.mktemp("build"))
 
 
+@pytest.fixture(scope="session")
+def wine_prefix(tmp_path_factory):
+    """The environment of wine64 runs with this session's own wine prefix, created once (wine's
+    first start writes it: 15-20 s here); skips when wine64 or mingw-w64 is missing."""
+    import os
+    import time
+
+    from c_host_tools import EMULATED_PLATFORMS
+
+    platform = EMULATED_PLATFORMS["win64"]
+    if platform.missing():
+        pytest.skip(platform.missing())
+    env = {**os.environ, "WINEPREFIX": str(tmp_path_factory.mktemp("wineprefix")), "WINEDEBUG": "-all"}
+    start = time.perf_counter()
+    created = platform.run_command(["cmd", "/c", "exit"], env)
+    assert created.returncode == 0, created.stderr[-2000:]
+    print(f"\nwine prefix created in {time.perf_counter() - start:.1f} s")
+    return env
+
+
 @pytest.fixture()
 def sandbox(tmp_path, monkeypatch):
     """Temporary folders go to tmp_path/tmp; afterwards it must be empty (clean-up on error)."""
