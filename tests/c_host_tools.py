@@ -45,12 +45,84 @@ def compile_host(source: Path, exe: Path) -> Path:
         host_env.host_environment()
     except FtlmError as error:  # e.g. a statically linked Python: no libpython to preload
         pytest.skip(f"no non-Python host can load pythonfmu FMUs with this Python: {error}")
+    subprocess.run(host_compile_command("cc", source, exe, ["-ldl"]), check=True, capture_output=True)
+    return exe
+
+
+def compile_native_host(source: Path, exe: Path) -> Path:
+    """The C host ``source`` compiled with cc for this machine, for the native FMUs (they need
+    no libpython: no host-env check)."""
+    subprocess.run(host_compile_command("cc", source, exe, ["-ldl"]), check=True, capture_output=True)
+    return exe
+
+
+def host_compile_command(compiler, source: Path, exe: Path, extra=()):
+    """The command that compiles the C host ``source`` to ``exe`` with ``compiler`` (cc or a cross
+    compiler) against fmpy's FMI headers; ``extra``: the platform's flags and libraries."""
     import fmpy
 
-    subprocess.run(["cc", "-std=c99", "-O1", "-ffp-contract=off", "-Wall", "-Werror", "-I",
-                    str(Path(fmpy.__file__).parent / "c-code"), str(source), "-o", str(exe), "-ldl"],
-                   check=True, capture_output=True)
-    return exe
+    return [compiler, "-std=c99", "-O1", "-ffp-contract=off", "-Wall", "-Werror", "-I",
+            str(Path(fmpy.__file__).parent / "c-code"), str(source), "-o", str(exe), *extra]
+
+
+@dataclass(frozen=True)
+class EmulatedPlatform:
+    """A platform whose binaries run here by emulation: the C host cross-compiled with the
+    native FMUs' toolchain (``ftlm_native.build.CROSS_TARGETS``), run under wine or qemu."""
+
+    name: str              # the ftlm_native.build.Target name
+    compiler: str
+    flags: tuple           # for the host: libraries, stdio
+    exe_suffix: str
+    emulator_name: str     # what the user installs (the skip line names it)
+    emulator: str | None   # the emulator's command, None when it is not installed
+    emulator_args: tuple = ()
+    windows_paths: bool = False   # the host is given Z:\... paths (wine maps Z: to /)
+
+    def missing(self):
+        """Why the host cannot run here (one line), or None."""
+        absent = [tool for tool, found in ((self.compiler, shutil.which(self.compiler)),
+                                           (self.emulator_name, self.emulator)) if not found]
+        return f"{self.name}: not installed: {', '.join(absent)}" if absent else None
+
+    def path(self, path) -> str:
+        """``path`` as the emulated host opens it."""
+        return "Z:" + str(path).replace("/", "\\") if self.windows_paths else str(path)
+
+    def compile(self, source: Path, exe_stem: Path, extra=()) -> Path:
+        exe = exe_stem.with_name(exe_stem.name + self.exe_suffix)
+        subprocess.run(host_compile_command(self.compiler, source, exe, [*self.flags, *extra]), check=True,
+                       capture_output=True)
+        return exe
+
+    def run(self, exe: Path, argv, env, timeout=600):
+        return self.run_command([str(exe), *argv], env, timeout)
+
+    def run_command(self, command, env, timeout=600):
+        """``command`` (a program of this platform and its arguments) under the emulator."""
+        return subprocess.run([self.emulator, *self.emulator_args, *command], env=env, capture_output=True,
+                              text=True, timeout=timeout)
+
+
+def _wine():
+    found = shutil.which("wine64")
+    if found:
+        return found
+    # Debian's wine64 package without its recommended `wine` launcher package
+    return "/usr/lib/wine/wine64" if Path("/usr/lib/wine/wine64").is_file() else None
+
+
+AARCH64_SYSROOT = Path("/usr/aarch64-linux-gnu")
+EMULATED_PLATFORMS = {
+    # mingw's own printf and strtod, as C99 says (msvcrt's predate C99's %a and hex floats)
+    "win64": EmulatedPlatform("win64", "x86_64-w64-mingw32-gcc", ("-D__USE_MINGW_ANSI_STDIO=1",), ".exe", "wine64",
+                              _wine(), windows_paths=True),
+    # a dynamic host (it loads the FMU with dlopen): qemu takes the loader and glibc from the sysroot
+    "linux-aarch64": EmulatedPlatform("linux-aarch64", "aarch64-linux-gnu-gcc", ("-ldl",), "",
+                                      f"qemu-aarch64 with {AARCH64_SYSROOT}",
+                                      shutil.which("qemu-aarch64") if AARCH64_SYSROOT.is_dir() else None,
+                                      ("-L", str(AARCH64_SYSROOT))),
+}
 
 
 @dataclass
@@ -108,11 +180,13 @@ class Scenario:
     steps: int = 200
     h: float = 1e-3
 
-    def argv(self, extra=()):
+    def argv(self, extra=(), library=None):
+        """The host's arguments; ``library(u)``: the library argument of component ``u`` (by
+        default ``u.library``)."""
         c = self.components
         argv = [str(self.steps), repr(self.h)]
         for u in c:
-            argv += ["-c", u.model, str(u.library), u.guid, u.resources]
+            argv += ["-c", u.model, library(u) if library else str(u.library), u.guid, u.resources]
         for i, name, value in self.parameters:
             argv += ["-p", str(i), str(c[i].vr(name)), repr(value)]
         for i, name, base, slope in self.inputs:

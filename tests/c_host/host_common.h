@@ -26,13 +26,13 @@
  *     --no-free                           skip Terminate/FreeInstance
  *     --dlclose                           dlclose every library before exit
  *
- * Exit status: 0 on success; 2 dlopen/dlsym failed; 3 bad arguments;
+ * Exit status: 0 on success; 2 loading the library or a symbol failed; 3 bad arguments;
  * 4 the instantiate function returned NULL; 5 initialization failed; 6 a step failed;
  * 7 getting or setting a real failed. What happens *after* main returns (static
  * destructors, library destructors) is what the exit tests look at.
  *
  * Before including this header a host defines
- *   HostFunctions   a struct of the FMI functions it calls (dlsym'd by load_functions), among
+ *   HostFunctions   a struct of the FMI functions it calls (looked up by load_functions), among
  *                   them `terminate` and `free_instance` (fmi2/fmi3 Terminate and FreeInstance)
  *   HOST_FMI        "fmi2" or "fmi3": the prefix of the FMI function names in its messages
  * and after it the functions declared below.
@@ -40,10 +40,31 @@
 #ifndef FTLM_TEST_HOST_COMMON_H
 #define FTLM_TEST_HOST_COMMON_H
 
-#include <dlfcn.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+
+/* Loading a library: dlopen on POSIX, LoadLibrary on Windows (the same host, cross-compiled
+ * with mingw-w64, steps the win64 binaries under wine). */
+#ifdef _WIN32
+#include <windows.h>
+static void *open_library(const char *path) { return (void *)LoadLibraryA(path); }
+static void *library_symbol(void *library, const char *name) {
+    return (void *)GetProcAddress((HMODULE)library, name);
+}
+static void close_library(void *library) { FreeLibrary((HMODULE)library); }
+static const char *library_error(void) {
+    static char text[40];
+    snprintf(text, sizeof text, "Windows error %lu", (unsigned long)GetLastError());
+    return text;
+}
+#else
+#include <dlfcn.h>
+static void *open_library(const char *path) { return dlopen(path, RTLD_NOW | RTLD_LOCAL); }
+static void *library_symbol(void *library, const char *name) { return dlsym(library, name); }
+static void close_library(void *library) { dlclose(library); }
+static const char *library_error(void) { return dlerror(); }
+#endif
 
 #define MAX_ITEMS 64
 
@@ -103,8 +124,8 @@ static int host_main(int argc, char **argv, const char *program) {
             NEED(4)
             Component *c = &comps[n_comps];
             c->name = argv[a + 1];
-            c->library = dlopen(argv[a + 2], RTLD_NOW | RTLD_LOCAL);
-            if (!c->library) { fprintf(stderr, "host: dlopen failed: %s\n", dlerror()); return 2; }
+            c->library = open_library(argv[a + 2]);
+            if (!c->library) { fprintf(stderr, "host: loading %s failed: %s\n", argv[a + 2], library_error()); return 2; }
             if (!load_functions(c)) return 2;
             ids[n_comps] = argv[a + 3];
             resources[n_comps] = argv[a + 4];
@@ -172,14 +193,14 @@ static int host_main(int argc, char **argv, const char *program) {
     if (free_at_end)
         for (int i = 0; i < n_comps; i++) terminate_and_free(&comps[i]);
     if (close_at_end)
-        for (int i = n_comps - 1; i >= 0; i--) dlclose(comps[i].library);
+        for (int i = n_comps - 1; i >= 0; i--) close_library(comps[i].library);
     fprintf(stderr, "host: done\n");
     return 0;
 }
 
-/* dlsym one FMI function into c->fn.field (the FMI headers' <name>TYPE) */
+/* look one FMI function up into c->fn.field (the FMI headers' <name>TYPE) */
 #define LOAD(field, symbol)                                                               \
-    c->fn.field = (symbol##TYPE *)dlsym(c->library, #symbol);                             \
+    c->fn.field = (symbol##TYPE *)library_symbol(c->library, #symbol);                    \
     if (!c->fn.field) { fprintf(stderr, "host: %s: no symbol %s\n", c->name, #symbol); return 0; }
 
 #endif
