@@ -14,7 +14,7 @@ for every other platform of :data:`CROSS_TARGETS` whose cross compiler is instal
 the same FMU, and zips the result deterministically (:func:`ftlm_io.archive.write_zip`).
 The compiler flags keep IEEE semantics (no ``-ffast-math``, no FMA contraction) so the
 native plant reproduces the Python plant's floating-point operations; each compiler
-runs in the FMU's ``sources/`` folder on relative paths, so no temporary path reaches a
+runs in the FMU's ``sources/`` folder on relative paths, so no temporary path can reach a
 binary, and the Windows DLLs carry no link time stamp and link libgcc statically (they
 need only the system's DLLs). The release of ftlm is stamped into the FMU's
 ``generationTool`` here, not in the committed files.
@@ -36,8 +36,7 @@ from ftlm_io.version import generation_tool
 
 __all__ = ["NATIVE_MODELS", "NATIVE_DIR", "CROSS_TARGETS", "Target", "build_native_fmu", "build_native_fmus",
            "build_targets", "compiler_flags", "compiler_name", "c_compiler", "missing_cross_compilers",
-           "native_build_notice",
-           "stamped_model_description"]
+           "native_build_notice", "stamped_model_description"]
 
 NATIVE_DIR = Path(__file__).resolve().parent
 NATIVE_MODELS = ("FTLMPlantNative", "RigidArm2", "ReferenceNative", "FixedTimeControllerNative",
@@ -170,8 +169,9 @@ def _compile_all(model: str, root: Path, builds) -> None:
     """Compile ``root/sources/<model>.c`` into ``root/binaries/<folder>/<model><extension>`` for
     each (target, folder) of ``builds``, the compilers running side by side.
 
-    Each compiler runs in ``sources/`` on relative paths: the temporary folder's name
-    would otherwise reach the binary (its symbol table names the source file)."""
+    Each compiler runs in ``sources/`` on relative paths, so that no output can name the
+    temporary folder (gcc 12's do not with absolute paths either, without -g: checked for the
+    three compilers; a debug build would)."""
     running = []
     for target, folder in builds:
         (root / "binaries" / folder).mkdir(parents=True)

@@ -233,6 +233,9 @@ def test_build_run_compare_sweep_bench_from_the_installed_wheel(venv, built_prod
         from ftlm_native.build import NATIVE_MODELS
 
         assert all((build / "fmus" / f"{model}.fmu").is_file() for model in NATIVE_MODELS)
+        # the native FMUs too, every platform's binary: the compilers see relative paths only
+        for model in NATIVE_MODELS:
+            assert (build / "fmus" / f"{model}.fmu").read_bytes() == built_products[model].read_bytes(), model
 
     venv.ftlm("run", "build/FTLM.ssp", "--stop-time", "1", "--quiet")
     from fmpy.util import read_csv
