@@ -99,9 +99,21 @@ class EmulatedPlatform:
         return self.run_command([str(exe), *argv], env, timeout)
 
     def run_command(self, command, env, timeout=600):
-        """``command`` (a program of this platform and its arguments) under the emulator."""
-        return subprocess.run([self.emulator, *self.emulator_args, *command], env=env, capture_output=True,
-                              text=True, timeout=timeout)
+        """``command`` (a program of this platform and its arguments) under the emulator.
+
+        Its output goes through files, not pipes: wine's service processes, started by the first
+        program of a wineserver and living as long as it does, inherit the program's output and
+        would hold a pipe open (reading to its end would wait for them)."""
+        import tempfile
+
+        with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+            done = subprocess.run([self.emulator, *self.emulator_args, *command], env=env, stdout=out, stderr=err,
+                                  timeout=timeout)
+            out.seek(0)
+            err.seek(0)
+            return subprocess.CompletedProcess(done.args, done.returncode,
+                                               out.read().decode("utf-8", "replace"),
+                                               err.read().decode("utf-8", "replace"))
 
 
 def _wine():
@@ -110,6 +122,13 @@ def _wine():
         return found
     # Debian's wine64 package without its recommended `wine` launcher package
     return "/usr/lib/wine/wine64" if Path("/usr/lib/wine/wine64").is_file() else None
+
+
+def wineserver():
+    """wine's server, or None (then each wine start starts and stops its own)."""
+    found = shutil.which("wineserver")
+    return found or next((str(p) for p in (Path("/usr/lib/wine/wineserver64"), Path("/usr/lib/wine/wineserver"))
+                          if p.is_file()), None)
 
 
 AARCH64_SYSROOT = Path("/usr/aarch64-linux-gnu")

@@ -31,21 +31,29 @@ def built_products(tmp_path_factory):
 @pytest.fixture(scope="session")
 def wine_prefix(tmp_path_factory):
     """The environment of wine64 runs with this session's own wine prefix, created once (wine's
-    first start writes it: 15-20 s here); skips when wine64 or mingw-w64 is missing."""
+    first start writes it: 15-20 s here), and its wineserver kept running until the session ends
+    (each later start then takes under a second instead of 3-5 s); skips when wine64 or
+    mingw-w64 is missing."""
     import os
+    import subprocess
     import time
 
-    from c_host_tools import EMULATED_PLATFORMS
+    from c_host_tools import EMULATED_PLATFORMS, wineserver
 
     platform = EMULATED_PLATFORMS["win64"]
     if platform.missing():
         pytest.skip(platform.missing())
     env = {**os.environ, "WINEPREFIX": str(tmp_path_factory.mktemp("wineprefix")), "WINEDEBUG": "-all"}
+    server = wineserver()
+    if server:   # -p: persistent; the server of this prefix only, started first, ended with -k below
+        subprocess.run([server, "-p"], env=env, check=True, timeout=60)
     start = time.perf_counter()
     created = platform.run_command(["cmd", "/c", "exit"], env)
     assert created.returncode == 0, created.stderr[-2000:]
     print(f"\nwine prefix created in {time.perf_counter() - start:.1f} s")
-    return env
+    yield env
+    if server:
+        subprocess.run([server, "-k"], env=env, timeout=60)
 
 
 @pytest.fixture()
