@@ -12,9 +12,19 @@ from ftlm_native import build as native_build
 from ftlm_native.build import CROSS_TARGETS, NATIVE_MODELS, Target, build_targets
 
 CROSS = {t.name: t for t in CROSS_TARGETS}
-needs_cross = pytest.mark.skipif(
-    len(build_targets()) < 1 + len(CROSS_TARGETS),
-    reason="cross compilers missing: " + ", ".join(t.compiler for t in native_build.missing_cross_compilers()))
+
+
+def _cross_missing():
+    """Why the three-platform tests cannot run here (one line), or None."""
+    import fmpy
+
+    if fmpy.platform_tuple != "x86_64-linux":
+        return f"cross builds are made from x86-64 Linux only (this is {fmpy.platform_tuple})"
+    missing = native_build.missing_cross_compilers()
+    return f"cross compilers not installed: {', '.join(t.compiler for t in missing)}" if missing else None
+
+
+needs_cross = pytest.mark.skipif(_cross_missing() is not None, reason=_cross_missing() or "")
 
 
 def _binaries(fmu):
