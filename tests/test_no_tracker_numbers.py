@@ -12,7 +12,7 @@ FOLDERS = ("docs", "ftlm", "ftlm_analysis", "ftlm_batch", "ftlm_cosim", "ftlm_io
            "ftlm_controller", "fmu_src", "ftlm_native")
 # Files of another engineer's concern, cleaned there: remove an entry once its citation is gone
 # (the test fails on an entry that no longer cites one, so the list only shrinks).
-PENDING = {"fmu_src/adapter_core.py"}
+PENDING: set[str] = set()
 
 
 def _files():
