@@ -59,9 +59,24 @@ def parse_mapping(items) -> dict[str, str]:
         if not sep or not ours:
             raise FtlmError(f"--map {text!r}: expected ours=theirs (or ours= to leave it unconnected)")
         if ours in out:
-            raise FtlmError(f"--map {text!r}: {ours} is mapped twice")
+            raise FtlmError(f"--map {ours}={out[ours]} and --map {text.strip()}: {ours} is mapped twice")
         out[ours] = theirs
+    _check_one_to_one(out)
     return out
+
+
+def _check_one_to_one(mapping: dict[str, str], identity=()) -> None:
+    """Refuse two of our names given one name of the new FMU: whichever binding or connection an
+    importer applied last would decide the run (a saved SSV would hold that name twice).
+    ``identity``: our names that keep their own name (not in ``mapping``), which collide with a
+    mapping onto that name too (``--map b_r1=b_l1`` while ``b_l1`` stays ``b_l1``)."""
+    given: dict[str, str] = {}
+    for ours, theirs in [(o, t) for o, t in mapping.items() if t] + [(o, o) for o in identity if o not in mapping]:
+        first = given.setdefault(theirs, ours)
+        if first != ours:
+            said = [f"--map {n}={theirs}" if n in mapping else f"{n} (unmapped, keeps its name)" for n in (first, ours)]
+            raise FtlmError(f"{said[0]} and {said[1]} give two of our variables the one name {theirs!r} "
+                            "of the new FMU: map each to its own variable, or leave one out with 'ours='")
 
 
 def parse_replace(text: str) -> tuple[str, Path]:
@@ -114,6 +129,11 @@ def check_replacement(pkg: SSPPackage, component: str, fmu_path: Path, mapping: 
     for ours in mapping:
         if ours not in old.connectors and ours not in old.variables:
             problems.append(f"--map {ours}=...: component {component} has no variable {ours!r}")
+    # our names that keep their name in the new FMU, among those a connection or binding uses
+    used = {c.start_connector for c in pkg.connections if c.start_element == component}
+    used |= {c.end_connector for c in pkg.connections if c.end_element == component}
+    used |= set(bound if bound is not None else (var for (comp, var) in pkg.parameter_values if comp == component))
+    _check_one_to_one(mapping, sorted(used))
 
     def check_var(ours, want_causality, want_type, want_unit, partner_unit_md, what):
         theirs = mapping.get(ours, ours)

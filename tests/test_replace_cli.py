@@ -211,3 +211,42 @@ def test_replaced_ssp_is_self_contained(product, tmp_path):
     with SSPPackage(moved) as pkg:
         assert pkg.components["plant"].source == "resources/RigidArm2.fmu"
         assert {k.unit for k in pkg.components["plant"].connectors.values() if k.kind == "input"} == {"N.m"}
+
+
+def test_two_of_ours_mapped_to_one_of_theirs_is_refused(product, tmp_path, capsys):
+    # a saved SSV would hold plant.deadband_hi1 twice (1.0 and -1.0): which one an importer kept
+    # would decide the run, so nothing is written and one line names both mappings
+    saved = tmp_path / "twice.ssp"
+    args = [a for k, v in RIGID_ARM_MAP.items() if k not in ("b_l1",) for a in ("--map", f"{k}={v}")]
+    code, out = _run(["run", str(product["FTLM_PSF"]), "--replace", f"plant={product['RigidArm2']}", *args,
+                      "--map", "b_l1=deadband_hi1", "--save", str(saved), "--stop-time", "0.01", "--quiet",
+                      "--output", str(tmp_path / "twice.csv")], capsys)
+    assert code == 1
+    line, = out.err.splitlines()
+    assert line.startswith("ftlm: error: --map b_r1=deadband_hi1 and --map b_l1=deadband_hi1 give two of our "
+                           "variables the one name 'deadband_hi1'"), line
+    assert not saved.exists() and not (tmp_path / "twice.csv").exists()
+
+
+def test_mapping_onto_a_name_that_another_of_ours_keeps_is_refused(product, tmp_path):
+    # --map b_r1=b_l1 with the native plant: b_l1 is bound and keeps its own name
+    with pytest.raises(FtlmError) as e:
+        replace_component(product["FTLM"], "plant", product["FTLMPlantNative"], {"b_r1": "b_l1"},
+                          tmp_path / "x.ssp")
+    assert "--map b_r1=b_l1 and b_l1 (unmapped, keeps its name) give two of our variables the one name 'b_l1'" \
+        in str(e.value) or "b_l1 (unmapped, keeps its name) and --map b_r1=b_l1" in str(e.value)
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def test_one_of_ours_mapped_twice_is_refused(product, capsys):
+    code, out = _run(["run", str(product["FTLM"]), "--replace", f"plant={product['RigidArm2']}",
+                      "--map", "b_r1=deadband_hi1", "--map", "b_r1=deadband_hi2", "--quiet"], capsys)
+    assert code == 1
+    line, = out.err.splitlines()
+    assert line == ("ftlm: error: --map b_r1=deadband_hi1 and --map b_r1=deadband_hi2: b_r1 is mapped twice"), line
+
+
+def test_several_of_ours_left_out_is_not_a_collision():
+    from ssp.replace import parse_mapping
+
+    assert parse_mapping(["alpha1=", "alpha2=", "theta1=q1"]) == {"alpha1": "", "alpha2": "", "theta1": "q1"}
