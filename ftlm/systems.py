@@ -13,22 +13,21 @@ import dataclasses
 
 from ssp.system import SystemSpec
 
-__all__ = ["SystemSpec", "FTLM", "FTLM_PSF", "SYSTEMS", "FTLM_NATIVE", "FTLM_PSF_NATIVE", "NATIVE_SYSTEMS",
+__all__ = ["SystemSpec", "DEFAULT_SET", "FTLM", "FTLM_PSF", "SYSTEMS", "FTLM_NATIVE", "FTLM_PSF_NATIVE", "NATIVE_SYSTEMS",
            "FMI3_SYSTEMS", "FMI3_NATIVE_SYSTEMS", "fmi3_system"]
 
 
 _REFERENCE_SIGNALS = ("theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref")
 _MEASUREMENTS = ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2")
 
-# The parameter sets each system ships (ftlm.parameter_sets); the first is bound by default.
-# FTLM binds robust-shaped: the fixed-time set that survives the one-step delay of other
-# importers' (Jacobi) coupling at 1 and 2 ms and meets the paper-simulation targets against PSF
-# on the same (input-shaped) reference (docs/ssp.md, "Which set FTLM.ssp binds"); the paper's
-# law as written is the shipped set paper-simulation. FTLM_PSF binds the paper's set.
+# The parameter sets each system ships (ftlm.parameter_sets), each selectable by name. The default
+# binding is none of them: `ftlm build` generates it from the FMUs' own start values
+# (DEFAULT_SET, ssp.writer.build_ssp), so that an importer that ignores bindings runs the same loop
+# as one that applies them, and FTLM and FTLM_PSF run the same (default) reference.
+DEFAULT_SET = "defaults"
 _PARAMETER_SETS = ("paper-simulation", "paper-experiment", "virtual-rig", "tuned-simulation", "tuned-virtual-rig",
                    "shaped", "virtual-rig-shaped", "paper-decoupled", "paper-decoupled-shaped", "robust-simulation",
                    "robust-shaped")
-_FTLM_SETS = ("robust-shaped",) + _PARAMETER_SETS[:-1]
 
 _CONNECTIONS = (
     tuple(("reference", s, "controller", s) for s in _REFERENCE_SIGNALS)
@@ -45,7 +44,7 @@ FTLM = SystemSpec(
         ("plant", "FTLMPlant.fmu"),
     ),
     connections=_CONNECTIONS,
-    parameter_sets=_FTLM_SETS,
+    parameter_sets=_PARAMETER_SETS,
 )
 
 FTLM_PSF = SystemSpec(

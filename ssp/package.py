@@ -518,7 +518,10 @@ class SSPPackage:
         self.bound_sets: list[str] = []
         for c in system.findall("ssd:Elements/ssd:Component", NS):
             self._apply_bindings(c, self.components[c.get("name")], where)
+        component_sets = list(self.bound_sets)
         self._apply_bindings(system, None, where)
+        # the set(s) this SSD runs: the system-level ones (they win), else the component-level ones
+        self.default_sets: list[str] = list(dict.fromkeys(self.bound_sets[len(component_sets):] or component_sets))
 
         # parameter sets shipped in the package (for --parameters NAME)
         self.available_sets: dict[str, Path] = {}

@@ -2,7 +2,8 @@
 
 A system lists its components (name -> FMU file name), its connections
 (start component, start connector, end component, end connector), the default
-experiment and the names of its parameter sets (the first is bound in the SSD).
+experiment and the names of its parameter sets (the first is bound in the SSD, unless the
+writer generates the default binding: ``build_ssp(..., default_set=NAME)``).
 """
 
 from __future__ import annotations
@@ -21,6 +22,6 @@ class SystemSpec:
     start_time: float = 0.0
     stop_time: float = 20.0
     step_size: float = 1e-3
-    parameter_sets: tuple[str, ...] = ()  # names of the sets it ships; the first is bound by default
+    parameter_sets: tuple[str, ...] = ()  # names of the sets it ships (the first is the default, unless generated)
     # optional ssc:LinearTransformation per connection: (start elem, start conn) -> (factor, offset)
     transformations: dict = field(default_factory=dict)

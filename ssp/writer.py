@@ -14,6 +14,16 @@ Every SSD binds exactly ONE set, twice with the same values: at system level
 libcosim reads). SSV values carry the FMU variable's type (ssv:Real, ssv:Integer,
 ssv:Boolean): libcosim refuses a Real value for an Integer or Boolean variable.
 
+With ``default_set`` (what ``ftlm build`` uses), the default is not a hand-kept set: it is
+generated from the FMUs' own start values, for every name any shipped set binds, so that an
+importer that ignores bindings runs the same loop as one that applies them; and
+SystemStructure.ssd then also carries every shipped set inline per component after the
+default one, keyed by its ``ssv:ParameterSet`` name, for importers that select a set by that
+name among component-level bindings (Ecos ``--parameterSet NAME``). SSP 1.0 semantics stay
+those of the default: the system-level binding of the default set covers every name the
+inline sets bind, and system level wins; libcosim takes the first component-level set (the
+default); fmpy ignores bindings.
+
 All XML is produced with lxml's element API and validated against the SSP 1.0
 XSDs before it is written.  The output is deterministic (fixed zip timestamps,
 sorted where order is not given by the spec).
@@ -34,7 +44,7 @@ from .schema import NS, validate
 from .system import SystemSpec
 from .units import base_unit
 
-__all__ = ["build_ssp", "ssd_tree", "ssv_tree", "OSP_NS", "OMS_NS", "DEFAULT_SSD", "fmu_interface", "write_package"]
+__all__ = ["build_ssp", "ssd_tree", "ssv_tree", "start_values", "OSP_NS", "OMS_NS", "DEFAULT_SSD", "fmu_interface", "write_package"]
 
 OSP_NS = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 OSP_ANNOTATION_TYPE = "com.opensimulationplatform"
@@ -115,7 +125,8 @@ def _typed_literal(set_name: str, pname: str, vtype: str, value) -> str:
 
 def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: str | None,
              component_values: dict[str, tuple[str, dict[str, float]]] | None = None,
-             name: str | None = None) -> etree._ElementTree:
+             name: str | None = None,
+             alternatives: dict[str, list[tuple[str, dict[str, float]]]] | None = None) -> etree._ElementTree:
     """Build the SystemStructureDescription for ``system``.
 
     interfaces: component name -> (model_description, connectors, resource path in the zip)
@@ -125,6 +136,8 @@ def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: 
     read only component-level bindings (libcosim; docs/ssp.md, "Binding layout").
     name: the SSD's name attribute (default: the system's name); a variant SSD carries its
     file stem, as tools show it when a user picks a variant (SSP 1.0 section 3).
+    alternatives: component name -> [(set name, {variable: value})]: more inline
+    component-level bindings after the ``component_values`` one (Ecos selects one by name).
     """
     nsmap = {"ssd": NS["ssd"], "ssc": NS["ssc"], "ssv": NS["ssv"], "osp": OSP_NS, "oms": OMS_NS}
     root = etree.Element(_q("ssd", "SystemStructureDescription"), nsmap=nsmap)
@@ -161,11 +174,14 @@ def ssd_tree(system: SystemSpec, interfaces: dict[str, tuple], default_binding: 
                                             "UnitDefinition in the FMU and is not in ssp.units.BASE_UNITS")
                         units_used[unit] = bu
                 connector_kinds[(comp_name, name)] = (kind, vtype)
-        set_name, values = (component_values or {}).get(comp_name, (None, None))
-        if values:
+        inline = [(component_values or {}).get(comp_name, (None, None))] + (alternatives or {}).get(comp_name, [])
+        inline = [(set_name, values) for set_name, values in inline if values]
+        if inline:
             pbs = etree.SubElement(comp, _q("ssd", "ParameterBindings"))
-            pvs = etree.SubElement(etree.SubElement(pbs, _q("ssd", "ParameterBinding")), _q("ssd", "ParameterValues"))
-            pvs.append(ssv_tree(set_name, values, types=types.get(comp_name)).getroot())
+            for set_name, values in inline:
+                pvs = etree.SubElement(etree.SubElement(pbs, _q("ssd", "ParameterBinding")),
+                                       _q("ssd", "ParameterValues"))
+                pvs.append(ssv_tree(set_name, values, types=types.get(comp_name)).getroot())
 
     # the XSD wants at least one ssd:Connection inside ssd:Connections
     conns = etree.SubElement(sysel, _q("ssd", "Connections")) if system.connections else None
@@ -238,14 +254,42 @@ def _filter_set(system: SystemSpec, set_name: str, values: dict[str, float],
     return out
 
 
+def start_values(md, names) -> dict[str, float]:
+    """The start values of the variables ``names`` of a model description, typed like an SSV
+    value (Real float, Integer int, Boolean 0/1); a name without a start value is an error."""
+    variables = {v.name: v for v in md.modelVariables}
+    out = {}
+    for name in names:
+        v = variables[name]
+        if v.start is None:
+            raise FtlmError(f"{md.modelName}: parameter {name} has no start value to bind by default")
+        vtype = ssp_type(v)
+        text = str(v.start).strip()
+        if vtype == "Real":
+            out[name] = float(text)
+        elif vtype == "Integer":
+            out[name] = int(text)
+        elif vtype == "Boolean":
+            if text not in ("true", "false", "1", "0"):
+                raise FtlmError(f"{md.modelName}: Boolean parameter {name} has start value {text!r}")
+            out[name] = 1 if text in ("true", "1") else 0
+        else:
+            raise FtlmError(f"{md.modelName}: parameter {name} of type {v.type} cannot be bound by default")
+    return out
+
+
 def build_ssp(system: SystemSpec, fmu_dir, out_path, parameter_sets: dict[str, dict[str, float]] | None = None,
-              descriptions: dict[str, str] | None = None) -> Path:
+              descriptions: dict[str, str] | None = None, default_set: str | None = None) -> Path:
     """Write ``system`` as an SSP 1.0 package to ``out_path``; return the path.
 
     fmu_dir holds the FMU files named in ``system.components``.  parameter_sets
     maps set name -> {"component.variable": value} (None: no sets).
     Each of ``system.parameter_sets`` is shipped as resources/<name>.ssv and bound by its
-    own variant SSD <name>.ssd; the first is also bound by SystemStructure.ssd (the default).
+    own variant SSD <name>.ssd. ``default_set`` None: the first is also bound by
+    SystemStructure.ssd (the default). ``default_set`` a name: a set of that name is generated
+    from the FMUs' start values, for every name the shipped sets bind, shipped like the others
+    and bound by SystemStructure.ssd, which also carries every shipped set inline per component
+    after it (selectable by name in Ecos; module docstring).
     """
     fmu_dir = Path(fmu_dir)
     out_path = Path(out_path)
@@ -281,31 +325,58 @@ def build_ssp(system: SystemSpec, fmu_dir, out_path, parameter_sets: dict[str, d
     types = {c: {n: t for n, k, t, _u in interfaces[c][1] if k == "parameter"} for c, _f in system.components}
     ssv_files: dict[str, bytes] = {}
     filtered: dict[str, dict[str, float]] = {}
-    for set_name in system.parameter_sets:
-        if set_name not in parameter_sets:
+    set_names = list(system.parameter_sets)
+    if default_set is not None:
+        if default_set in set_names or default_set in parameter_sets:
+            raise FtlmError(f"system {system.name}: the generated default set {default_set!r} is also a shipped set")
+        set_names.insert(0, default_set)
+    for set_name in set_names:
+        if set_name != default_set and set_name not in parameter_sets:
             raise FtlmError(f"system {system.name}: unknown parameter set {set_name!r}")
         if not _SET_NAME.fullmatch(set_name) or set_name == DEFAULT_SSD[:-len(".ssd")]:
             raise FtlmError(f"system {system.name}: parameter set name {set_name!r} cannot name a variant "
                             "file <name>.ssd (letters, digits, '.', '_', '-'; not SystemStructure)")
-        values = filtered[set_name] = _filter_set(system, set_name, parameter_sets[set_name], declared,
-                                                  known_elsewhere)
+        if set_name == default_set:
+            continue   # generated below, from the names the shipped sets bind
+        filtered[set_name] = _filter_set(system, set_name, parameter_sets[set_name], declared, known_elsewhere)
+    if default_set is not None:
+        bound = sorted({n for values in filtered.values() for n in values})
+        by_component: dict[str, list[str]] = {}
+        for full in bound:
+            comp, _sep, var = full.partition(".")
+            by_component.setdefault(comp, []).append(var)
+        filtered[default_set] = {f"{c}.{v}": x for c, names in by_component.items()
+                                 for v, x in start_values(interfaces[c][0], names).items()}
+        descriptions = {default_set: "the FMUs' own start values (generated at build time)", **descriptions}
+    for set_name in set_names:
+        values = filtered[set_name]
         full_types = {f"{c}.{v}": types[c][v] for c, v in (n.split(".", 1) for n in values)}
         data = _to_bytes(ssv_tree(set_name, values, descriptions.get(set_name), full_types))
         validate(data, "ssv", f"resources/{set_name}.ssv")
         ssv_files[f"resources/{set_name}.ssv"] = data
 
-    def ssd_binding(set_name: str | None, name: str | None) -> bytes:
-        """An SSD that binds only ``set_name``: system level, and inline per component."""
-        component_values: dict[str, tuple[str, dict[str, float]]] = {}
-        for full, value in (filtered[set_name] if set_name else {}).items():
+    def by_component(set_name: str) -> dict[str, tuple[str, dict[str, float]]]:
+        out: dict[str, tuple[str, dict[str, float]]] = {}
+        for full, value in filtered[set_name].items():
             comp, _sep, var = full.partition(".")
-            component_values.setdefault(comp, (set_name, {}))[1][var] = value
-        source = f"resources/{set_name}.ssv" if set_name else None
-        return _to_bytes(ssd_tree(system, interfaces, source, component_values, name))
+            out.setdefault(comp, (set_name, {}))[1][var] = value
+        return out
 
-    # SystemStructure.ssd binds the first set; <set>.ssd is the variant of each set (SSP 1.0 section 3)
-    ssds = {DEFAULT_SSD: ssd_binding(system.parameter_sets[0] if system.parameter_sets else None, None)}
-    for set_name in system.parameter_sets:
+    def ssd_binding(set_name: str | None, name: str | None, alternatives=()) -> bytes:
+        """An SSD that binds ``set_name``: system level, and inline per component (then the
+        ``alternatives`` inline, after it)."""
+        component_values = by_component(set_name) if set_name else {}
+        more: dict[str, list[tuple[str, dict[str, float]]]] = {}
+        for other in alternatives:
+            for comp, entry in by_component(other).items():
+                more.setdefault(comp, []).append(entry)
+        source = f"resources/{set_name}.ssv" if set_name else None
+        return _to_bytes(ssd_tree(system, interfaces, source, component_values, name, more))
+
+    # SystemStructure.ssd binds the default; <set>.ssd is the variant of each set (SSP 1.0 section 3)
+    default = set_names[0] if set_names else None
+    ssds = {DEFAULT_SSD: ssd_binding(default, None, set_names[1:] if default_set is not None else ())}
+    for set_name in set_names:
         ssds[f"{set_name}.ssd"] = ssd_binding(set_name, set_name)
     for file_name, data in ssds.items():
         validate(data, "ssd", f"{out_path.name}:{file_name}")
@@ -319,9 +390,9 @@ def build_ssp(system: SystemSpec, fmu_dir, out_path, parameter_sets: dict[str, d
     return write_package(out_path, members)
 
 
-def write_package(out_path: Path, members: dict[str, bytes]) -> Path:
+def write_package(out_path: Path, members: dict[str, bytes], inputs=()) -> Path:
     """Write a zip of ``members`` (name -> bytes, in that order) atomically and
     deterministically (:func:`ftlm_io.archive.write_zip`: fixed dates and
     permissions, so the same input gives the same bytes; a temporary file
     renamed into place, so a failure never leaves a half-written package)."""
-    return write_zip(out_path, members)
+    return write_zip(out_path, members, inputs=inputs)

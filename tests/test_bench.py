@@ -81,7 +81,7 @@ def test_targets_are_judged_only_for_the_stated_span():
 
 
 def test_bench_lockstep_from_c_and_the_foreign_tools_on_the_ssp_as_built(tmp_path, built_products):
-    """fmpy and libcosim run the fixed-time SSP as built (it binds a robust set, robust-shaped), the whole
+    """fmpy and libcosim run the fixed-time SSP as built (it binds the FMUs' start values), the whole
     span, and are compared with ftlm run of that same SSP; the lockstep row comes from C."""
     import pytest
 

@@ -25,7 +25,7 @@ from test_interop_support import ANGLES, product  # noqa: F401
 pytest.importorskip("libcosimpy")
 
 SYSTEMS = ("FTLM", "FTLM_PSF")
-SETS = {name: systems.SYSTEMS[name].parameter_sets for name in SYSTEMS}   # the first is bound by default
+SETS = {name: systems.SYSTEMS[name].parameter_sets for name in SYSTEMS}   # the default binding is generated
 
 
 def _set_values(ssp, set_name):
@@ -36,7 +36,8 @@ def _set_values(ssp, set_name):
 
 def test_the_products_ship_every_set_as_a_variant(product):
     for system in SYSTEMS:
-        assert variant_names(product[system]) == list(SETS[system])
+        # the generated default (the FMUs' start values) first, then every shipped set
+        assert variant_names(product[system]) == [systems.DEFAULT_SET, *SETS[system]]
         assert set(PARAMETER_SETS) == set(SETS[system])
         with zipfile.ZipFile(product[system]) as zf:
             for name in ["SystemStructure.ssd", *(f"{s}.ssd" for s in SETS[system])]:

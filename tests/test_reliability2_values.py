@@ -263,9 +263,9 @@ def test_ssv_values_that_fit_are_converted_exactly(tmp_path, sandbox, built_prod
 
 
 def test_bound_ssv_value_that_does_not_fit_fails_opening_the_package(tmp_path, sandbox, built_products):
-    # the set the SSD binds (FTLM.ssp: robust-shaped)
+    # the set the SSD binds (the FMUs' start values, generated at build time: defaults)
     with SSPPackage(built_products["FTLM"]) as pkg:
-        bound = pkg.bound_sets[0]
+        bound = pkg.default_sets[0]
     with zipfile.ZipFile(built_products["FTLM"]) as zf:
         text = zf.read(f"resources/{bound}.ssv").decode()
     bad = text.replace("<ssv:Parameters>", '<ssv:Parameters><ssv:Parameter name="plant.substeps">'

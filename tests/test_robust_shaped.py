@@ -1,5 +1,5 @@
-"""robust-shaped (issue 14 item 3): the fixed-time set FTLM.ssp binds by default, a loop that works
-in every importer and meets the paper-simulation targets.
+"""robust-shaped: the shipped fixed-time set that works in every importer (selected by name: the
+SSPs' default binding is the FMUs' own start values) and meets the paper-simulation targets.
 
 It was tuned on other, shaped references (ftlm/studies/robust_tuning.py, ``search --for robust-shaped``);
 here it runs on the paper's shaped reference: through the master under Jacobi coupling (the
@@ -41,14 +41,17 @@ def test_robust_shaped_is_the_law_on_the_composite_output_on_the_shaped_referenc
             assert SET[k] == v, k
 
 
-def test_ftlm_ssp_binds_robust_shaped_and_every_set_undoes_its_shaper(product):
+def test_robust_shaped_is_one_selection_away_and_every_set_undoes_its_shaper(product):
     with SSPPackage(product["FTLM"]) as pkg:
-        assert set(pkg.bound_sets) == {"robust-shaped"}
-        assert pkg.parameter_values[("reference", "mode1_shaper_1")].value == 2
-        # the paper's law on the plain reference is one selection away: every name is reset
+        assert pkg.default_sets == ["defaults"]   # the FMUs' start values: no shaper
+        assert pkg.parameter_values[("reference", "mode1_shaper_1")].value == 0
+        shaped = pkg.parameter_set_values("robust-shaped")
+        assert shaped[("reference", "mode1_shaper_1")].value == 2
+        assert set(pkg.parameter_values) >= set(shaped)   # the default names everything a set binds
+        # the paper's law on the plain reference: every name robust-shaped sets is reset
         for name in ("paper-simulation", "robust-simulation", "tuned-simulation"):
             values = pkg.parameter_set_values(name)
-            assert set(pkg.parameter_values) <= set(values), name
+            assert set(shaped) <= set(values), name
             assert values[("reference", "mode1_shaper_1")].value == 0, name
             assert values[("reference", "mode2_shaper_2")].value == 0, name
         assert pkg.parameter_set_values("paper-simulation")[("controller", "variant")].value == 0
@@ -65,13 +68,14 @@ def test_completes_20_s_under_jacobi_coupling_with_a_barrier_margin(product, h):
     assert min(margin) > 0.3, margin
 
 
-def test_libcosim_runs_the_default_binding_20_s_at_1_ms_bit_identical_to_jacobi(product):
+def test_libcosim_runs_the_variant_20_s_at_1_ms_bit_identical_to_jacobi(product):
     ssp = product["FTLM"]
     signals = list(ANGLES) + LAW_F1 + ["controller.tau1", "controller.tau2", "reference.theta1_ref"]
-    t, lc = run_libcosim(ssp, 20.0, None, signals=signals)   # SystemStructure.ssd: robust-shaped
+    t, lc = run_libcosim(ssp, 20.0, None, signals=signals, parameter_set="robust-shaped")   # robust-shaped.ssd
     assert len(t) == 20000 and t[-1] == pytest.approx(20.0)
     assert float(np.max(np.abs(lc["reference.theta1_ref"]))) == pytest.approx(np.radians(15.0))
-    ours = simulate(ssp, stop_time=20.0, progress=False, coupling="jacobi", signals=signals)
+    ours = simulate(ssp, stop_time=20.0, progress=False, coupling="jacobi", signals=signals,
+                    parameter_set="robust-shaped")
     for i, name in enumerate(ours.columns[1:], start=1):
         assert np.array_equal(ours.data[1:, i], lc[name]), name
     margin = [float(np.min(K_B[j] - np.abs(lc[LAW_F1[j]]))) for j in range(2)]

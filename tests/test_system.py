@@ -38,7 +38,7 @@ def test_every_file_in_the_ssp_validates(built_products, system):
 ])
 def test_master_reproduces_the_in_process_loop_bit_for_bit(built_products, system, law):
     stop, step = 1.0, 1e-3
-    # paper-simulation = the FMUs' defaults = the packages' defaults (FTLM.ssp binds robust-shaped)
+    # paper-simulation = the FMUs' defaults = the packages' default binding (generated from them)
     result = simulate(built_products[system], stop_time=stop, step_size=step, progress=False,
                       parameter_set="paper-simulation")
     columns = {name: i for i, name in enumerate(result.columns)}
