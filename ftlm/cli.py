@@ -1,4 +1,4 @@
-"""The ``ftlm`` command: build, run, info, compare, sweep, study, bench."""
+"""The ``ftlm`` command: build, run, info, ssp select, compare, sweep, study, bench."""
 
 from __future__ import annotations
 
@@ -68,6 +68,15 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="describe an SSP package")
     i.add_argument("ssp", type=Path)
 
+    s = sub.add_parser("ssp", help="change an SSP package: select (make a shipped parameter set its default binding)")
+    ssp_sub = s.add_subparsers(dest="ssp_command", required=True)
+    sel = ssp_sub.add_parser("select", help="write a copy of an SSP whose default binding (SystemStructure.ssd) is "
+                                            "the shipped parameter set NAME, for importers that apply only the default")
+    sel.add_argument("ssp", type=Path)
+    sel.add_argument("name", metavar="NAME", help="a parameter set shipped in the SSP (ftlm info lists them)")
+    sel.add_argument("-o", "--output", type=Path, required=True, metavar="OUT.ssp",
+                     help="the new SSP (never the input)")
+
     c = sub.add_parser("compare", help="the main job: run both controllers, write metrics and figures")
     compare.add_arguments(c)
 
@@ -76,11 +85,16 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser("sweep", help="batch runs: parameter grid / Monte Carlo from a TOML spec, or --preset settling")
     sweep_cli.add_arguments(w)
 
-    from .studies import robustness
+    from .studies import interop_matrix, robustness
 
-    y = sub.add_parser("study", help="studies on the sweep machinery: robustness (coupling x step size map, "
-                                      "docs/robustness.md)")
-    robustness.add_arguments(y)
+    y = sub.add_parser("study", help="studies: robustness (coupling x step size map, docs/robustness.md), "
+                                      "interop (every importer x SSP x parameter set, docs/interop.md)")
+    studies = y.add_subparsers(dest="study", required=True)
+    robustness.add_arguments(studies.add_parser("robustness", help="the map of docs/robustness.md"),
+                             positional=False)
+    interop_matrix.add_arguments(studies.add_parser(
+        "interop", help="run every SSP we build with every shipped set in ours, libcosim, fmpy, Ecos and "
+                        "CoFmuPy; write the matrix (docs/interop.md, 'The interop matrix')"))
 
     from . import bench
 
@@ -171,10 +185,18 @@ def _cmd_info(args):
         variants = set(variant_names(args.ssp))
         print("parameter sets:")
         for name, path in pkg.available_sets.items():
-            bound = " (bound by the SSD: default)" if name in pkg.bound_sets else ""
+            bound = " (bound by the SSD: default)" if name in pkg.default_sets else ""
             variant = f", variant {name}.ssd" if name in variants else ""
             print(f"  {name}: {path.relative_to(pkg.root).as_posix()}{variant}{bound}")
         print(f"bound parameter values: {len(pkg.parameter_values)}")
+    return 0
+
+
+def _cmd_ssp(args):
+    from .interop import select_set
+
+    for line in select_set(args.ssp, args.name, args.output):
+        print(line)
     return 0
 
 
@@ -189,9 +211,9 @@ def _cmd_bench(args):
 
 
 def _cmd_study(args):
-    from .studies import robustness
+    from .studies import interop_matrix, robustness
 
-    return robustness.run(args) or 0
+    return (interop_matrix.run(args) if args.study == "interop" else robustness.run(args)) or 0
 
 
 def _cmd_sweep(args):
@@ -212,7 +234,7 @@ def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     handler = {"build": _cmd_build, "run": _cmd_run, "info": _cmd_info, "compare": _cmd_compare, "sweep": _cmd_sweep,
-               "study": _cmd_study, "bench": _cmd_bench, "host-env": _cmd_host_env}[args.command]
+               "study": _cmd_study, "bench": _cmd_bench, "host-env": _cmd_host_env, "ssp": _cmd_ssp}[args.command]
     if threading.current_thread() is threading.main_thread():
         terminate_as_interrupt()   # SIGTERM cleans up like Ctrl-C (ftlm_io.signals)
     try:

@@ -11,7 +11,8 @@ import numpy as np
 
 from ftlm_io.errors import FtlmError
 
-__all__ = ["RIGID_ARM_MAP", "NATIVE_PLANT_MAP", "run_libcosim", "run_fmpy_ssp", "to_nanoseconds"]
+__all__ = ["RIGID_ARM_MAP", "NATIVE_PLANT_MAP", "run_libcosim", "run_fmpy_ssp", "to_nanoseconds", "select_set",
+           "values_only_reals_lose"]
 
 #: ``--map`` for putting native/RigidArm2 in the plant's place: ours (FTLMPlant names) -> theirs.
 #: The rigid arm has no link deflection: alpha*/dalpha* are left unconnected (the controller
@@ -174,3 +175,45 @@ class _FmpyParameterSet:
 
     def __init__(self, values: dict):
         self.parameters = [_FmpyParameter(n, v) for n, v in sorted(values.items())]
+
+
+def values_only_reals_lose(ssp_path, name: str) -> list[tuple[str, object, object]]:
+    """The Integer and Boolean values of the package's set ``name`` that differ from the FMUs' start
+    values: [("component.variable", value, start value)]. An importer that sets Reals only
+    (CoFmuPy 1.0.0: every value through fmi2SetReal) runs these at their start values."""
+    from ssp.package import SSPPackage
+
+    lost = []
+    with SSPPackage(ssp_path) as pkg:
+        for (comp, var), p in sorted(pkg.parameter_set_values(name).items()):
+            if p.type not in ("Integer", "Boolean"):
+                continue
+            start = pkg.components[comp].variables[var].start
+            start_value = (str(start).strip() in ("true", "1")) if p.type == "Boolean" else int(start)
+            if p.value != start_value:
+                lost.append((f"{comp}.{var}", p.value, start_value))
+    return lost
+
+
+def select_set(ssp_path, name: str, out_path) -> list[str]:
+    """Write a copy of ``ssp_path`` whose default binding (SystemStructure.ssd) is the shipped set
+    ``name`` (``ftlm ssp select``); return the lines that tell the user what each importer does
+    with it."""
+    from ssp.variants import with_default_variant
+
+    def literal(x):
+        return str(x).lower() if isinstance(x, bool) else repr(x)
+
+    with_default_variant(ssp_path, name, out_path)
+    lost = values_only_reals_lose(out_path, name)
+    cofmupy = (f"CoFmuPy 1.0.0 sets Reals only: it would run {len(lost)} value{'s' if len(lost) != 1 else ''} "
+               f"of {name} at the FMUs' start values: "
+               + ", ".join(f"{n} = {literal(v)} (start {literal(s)})" for n, v, s in lost)
+               if lost else f"CoFmuPy 1.0.0 sets Reals only: {name} has no Integer or Boolean value that "
+                            "differs from the FMUs' start values, so it loses nothing")
+    return [f"{out_path}: SystemStructure.ssd binds {name}",
+            "ftlm run, libcosim and OMSimulator apply it as it is",
+            f"Ecos applies a set only when named: ecos simulate --path {out_path} --parameterSet {name} ...",
+            f"fmpy's simulate_ssp ignores bindings: pass parameter_set=fmpy.ssp.ssd.read_ssv(<unpacked>/resources/"
+            f"{name}.ssv), or ftlm.interop.run_fmpy_ssp(..., parameter_set={name!r})",
+            cofmupy]

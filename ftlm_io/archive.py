@@ -48,15 +48,16 @@ def build_date() -> tuple[int, int, int, int, int, int]:
     return max(tuple(time.gmtime(epoch)[:6]), _ZIP_EARLIEST)
 
 
-def write_zip(out_path, members: dict[str, bytes], executable=lambda name: False) -> Path:
+def write_zip(out_path, members: dict[str, bytes], executable=lambda name: False, inputs=()) -> Path:
     """Write ``members`` (archive name -> bytes, in that order) to ``out_path``;
     ``executable(name)`` marks the entries that get mode 755 (shared libraries),
-    the others get 644. Returns the path."""
+    the others get 644; ``out_path`` may not be one of ``inputs`` (the files the caller read).
+    Returns the path."""
     out_path = Path(out_path)
     date = build_date()
     # ftlm_io.atomic: an exclusive temporary file beside the target renamed into place, under
     # the target's lock; it gets the permissions of any new file (0666 minus the umask)
-    with replacing(out_path, what="archive") as tmp:
+    with replacing(out_path, inputs, what="archive") as tmp:
         with zipfile.ZipFile(tmp, "w", zipfile.ZIP_DEFLATED) as zf:
             for name, data in members.items():
                 info = zipfile.ZipInfo(name, date_time=date)

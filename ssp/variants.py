@@ -62,10 +62,14 @@ def extract_variant(ssp_path, name: str, dest) -> Path:
 
 def with_default_variant(ssp_path, name: str, out_path) -> Path:
     """Write a copy of ``ssp_path`` to ``out_path`` whose SystemStructure.ssd is the variant
-    ``<name>.ssd`` (every other member unchanged); return ``out_path``."""
+    ``<name>.ssd`` (every other member unchanged); return ``out_path``. The copy is validated
+    against the SSP 1.0 XSDs and written whole or not at all, never onto ``ssp_path``."""
+    from .schema import validate
+
     members = _members(ssp_path)
     file_name = _check_name(ssp_path, name, members)
     with zipfile.ZipFile(ssp_path) as zf:
         data = {m: read_member(zf, ssp_path, m) for m in members if not m.endswith("/")}
     data[DEFAULT_SSD] = data[file_name]
-    return write_package(Path(out_path), data)
+    validate(data[DEFAULT_SSD], "ssd", f"{Path(out_path).name}:{DEFAULT_SSD}")
+    return write_package(Path(out_path), data, inputs=(ssp_path,))

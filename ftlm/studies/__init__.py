@@ -4,6 +4,8 @@
   scored on the paper's claims (``ftlm compare``).
 - ``robustness``: every controller configuration under both couplings and many step sizes
   (``ftlm study robustness``).
+- ``interop_matrix``: every SSP we build with every shipped set in every importer we can install
+  (``ftlm study interop``; ``cofmupy_driver`` runs CoFmuPy's cells in CoFmuPy's own Python).
 - ``robust_tuning``: the searches that found the robust parameter sets, and their scores.
 - ``settling``: the fixed-time settling-time claim as a sweep (``ftlm sweep --preset settling``).
 - ``rig_study``: the virtual rig's ablations and windows (``python -m ftlm.studies.rig_study``).

@@ -312,10 +312,11 @@ def abruptness(rows) -> str | None:
 
 
 # -- command line ----------------------------------------------------------------------------------
-def add_arguments(p) -> None:
+def add_arguments(p, positional: bool = True) -> None:
     from ..sweep_cli import _positive_float, _positive_int
 
-    p.add_argument("study", choices=["robustness"], help="robustness: the map of docs/robustness.md")
+    if positional:
+        p.add_argument("study", choices=["robustness"], help="robustness: the map of docs/robustness.md")
     p.add_argument("--build-dir", type=Path, default=Path("build"),
                    help="where FTLM.ssp and FTLM_PSF.ssp are (built there if missing)")
     p.add_argument("--output", type=Path, default=Path("results/robustness"), help="sweep results folder")
