@@ -1,0 +1,125 @@
+"""The interop matrix (ftlm study interop): the cells CI runs, each 20 s at 1 ms in a child process.
+
+CI runs (cost per cell measured on the shared 2-core machine: docs/interop.md, "The interop matrix"):
+the all-native FTLM_native.ssp with the default binding and tuned-virtual-rig (an Integer, a Boolean
+and Reals that differ from the start values) in ours (both couplings), libcosim and Ecos, and in
+fmpy with tuned-virtual-rig; the pythonfmu FTLM.ssp with tuned-simulation (Integer variant = 1) in
+ours (Jacobi), libcosim and Ecos; the FMI 3.0 all-native SSP in libcosim, fmpy and Ecos; CoFmuPy on
+FTLM_PSF_native.ssp where a Python with cofmupy is found. The command runs every cell.
+"""
+from __future__ import annotations
+
+import pytest
+
+from ftlm.studies import interop_matrix as im
+from ftlm.systems import DEFAULT_SET
+from test_interop_support import product  # noqa: F401
+
+H = 1e-3
+
+
+@pytest.fixture(scope="module")
+def cells(product):
+    cache = {}
+
+    def cell(ssp, set_name, importer):
+        key = (ssp, set_name, importer)
+        if key not in cache:
+            cache[key] = im.run_cell(importer, product[ssp], set_name, DEFAULT_SET)
+        return cache[key]
+    return cell
+
+
+@pytest.mark.parametrize("set_name", [DEFAULT_SET, "tuned-virtual-rig"])
+def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
+    ours = cells("FTLM_native", set_name, "ours")
+    jacobi = cells("FTLM_native", set_name, "ours-jacobi")
+    for importer in ("ours", "ours-jacobi", "libcosim", "ecos"):
+        c = cells("FTLM_native", set_name, importer)
+        assert c["status"] == "completes", (importer, c.get("error"))
+        # the Integer and the Real value of the set, read back, are the set's
+        assert im.compare_cells(c, c, H)["applied"] is True, (importer, c["probes"], c["expected"])
+    if set_name != DEFAULT_SET:
+        assert cells("FTLM_native", set_name, "libcosim")["probes"]["controller.variant"] == 1
+    # libcosim is ftlm run --coupling jacobi bit for bit
+    assert im.compare_cells(cells("FTLM_native", set_name, "libcosim"), jacobi, H)["max_difference"] == 0.0
+    # Gauss-Seidel and Jacobi are different loops (the one-step delay): not equal, and close
+    assert 0.0 < im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1
+    # Ecos's fixed-step master is neither of ours bit for bit (measured, shown in the doc)
+    ecos = im.compare_cells(cells("FTLM_native", set_name, "ecos"), jacobi, H)
+    assert ecos["same_outcome"] and ecos["max_difference"] < 0.1
+
+
+def test_fmpy_applies_the_set_from_read_ssv_and_differs_by_its_clock_only(cells):
+    c = cells("FTLM_native", "tuned-virtual-rig", "fmpy")
+    assert c["status"] == "completes", c.get("error")
+    cmp = im.compare_cells(c, cells("FTLM_native", "tuned-virtual-rig", "ours-jacobi"), H)
+    assert cmp["applied"] is True and c["probes"]["controller.variant"] == 1
+    # fmpy adds its time up in floats: the reference it hands the FMUs rounds differently
+    assert 0.0 <= cmp["max_difference"] < 1e-6
+
+
+def test_pythonfmu_ssp_with_an_integer_carrying_set(cells):
+    jacobi = cells("FTLM", "tuned-simulation", "ours-jacobi")
+    assert jacobi["status"] == "completes" and jacobi["probes"]["controller.variant"] == 1
+    lc = im.compare_cells(cells("FTLM", "tuned-simulation", "libcosim"), jacobi, H)
+    assert lc == {"same_outcome": True, "max_difference": 0.0, "applied": True}
+    ecos = cells("FTLM", "tuned-simulation", "ecos")
+    assert ecos["status"] == "completes" and im.compare_cells(ecos, jacobi, H)["applied"] is True
+
+
+def test_fmi3_ssps_outside_our_master(cells):
+    lc = cells("FTLM_native_fmi3", DEFAULT_SET, "libcosim")
+    assert lc["status"] == "fails" and "Unable to create execution" in lc["error"]
+    fm = cells("FTLM_native_fmi3", DEFAULT_SET, "fmpy")
+    assert fm["status"] == "fails" and "binaries/linux64" in fm["error"]
+    ours = cells("FTLM_native_fmi3", DEFAULT_SET, "ours-jacobi")
+    assert ours["status"] == "completes"
+    ecos = cells("FTLM_native_fmi3", DEFAULT_SET, "ecos")
+    assert ecos["status"] == "completes", ecos.get("error")   # what its end state is: the doc records it
+
+
+def test_cofmupy_drops_the_integer_values(cells):
+    if im.cofmupy_python() is None:
+        pytest.skip("no Python with cofmupy 1.0.0: it pins fmpy 0.3.20, pythonfmu 0.6.3 and pythonfmu3 0.3.3, so it "
+                    "cannot share the project's venv, and its own venv (949 MB, 10 min to install here) is not part "
+                    f"of .ci/run; set ${im.COFMUPY_ENV} or create .venv-cofmupy (docs/interop.md)")
+    c = cells("FTLM_PSF_native", "tuned-virtual-rig", "cofmupy")
+    assert c["status"] == "completes", c.get("error")
+    # the set's Reals arrive, its Integer (variant = 1) does not: the run is silently another loop
+    assert c["probes"]["controller.Gamma_1" if "controller.Gamma_1" in c["probes"] else "controller.K1_1"] == \
+        c["expected"].get("controller.Gamma_1", c["expected"].get("controller.K1_1"))
+    assert c["expected"]["controller.variant"] == 1 and c["probes"]["controller.variant"] == 0
+
+
+def test_the_report_replaces_only_its_section(tmp_path):
+    doc = tmp_path / "doc.md"
+    doc.write_text(f"# Title\n\nbefore\n\n{im.BEGIN}\nold table\n{im.END}\n\nafter\n")
+    ref = {"status": "completes", "time": 20.0, "end": dict.fromkeys(im.STATE, 0.5), "probes": {"a.x": 1.0},
+           "expected": {"a.x": 1.0}, "wall_s": 1.0}
+    other = dict(ref, end=dict(ref["end"], **{"plant.theta1": 0.5 + 2e-12}), probes={"a.x": 0.0})
+    results = {("FTLM", "s", "ours"): ref, ("FTLM", "s", "ours-jacobi"): ref, ("FTLM", "s", "libcosim"): ref,
+               ("FTLM", "s", "fmpy"): other}
+    text = im.render(results, ["FTLM"], {"FTLM": ["s"]}, ["ours", "ours-jacobi", "libcosim", "fmpy"], H,
+                     "ftlm study interop", [])
+    im.write_report(doc, text)
+    new = doc.read_text()
+    assert new.startswith("# Title\n\nbefore\n\n" + im.BEGIN) and new.endswith(im.END + "\n\nafter\n")
+    assert "old table" not in new
+    row, = [line for line in new.splitlines() if line.startswith("| s |")]
+    assert row == "| s | completes | completes | = (bit for bit) | 2.0e-12 **set not applied** |"
+    bare = tmp_path / "bare.md"
+    bare.write_text("no markers\n")
+    with pytest.raises(Exception, match="has no interop matrix markers"):
+        im.write_report(bare, text)
+    assert bare.read_text() == "no markers\n"
+
+
+def test_the_document_shows_a_generated_matrix_for_every_ssp():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "interop.md").read_text()
+    section = text.split(im.BEGIN, 1)[1].split(im.END, 1)[0]
+    assert "Generated by `ftlm study interop" in section
+    for ssp in im.SSPS:
+        assert f"**{ssp}.ssp**" in section, ssp
