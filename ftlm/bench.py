@@ -543,8 +543,9 @@ def run_bench(out_dir="results/bench", repeats=3, quick=False, stop_time=None, s
             ssp = built = Path((ssp_paths or {}).get(system) or ssp_dir / SYSTEMS[system][0])
             if SYSTEMS[system][2] == "fixed_time":
                 # every route times the paper's law, the FMUs' defaults (fmpy ignores the binding
-                # and the floor uses the defaults): FTLM.ssp binds robust-shaped, so the
-                # routes that read the binding run its paper-simulation variant
+                # and the floor uses the defaults): the routes that read the binding run the
+                # paper-simulation variant (the default binding is the FMUs' start values too,
+                # but only as long as those are the paper's)
                 from ssp.variants import variant_names, with_default_variant
 
                 if ssp.is_file() and "paper-simulation" in variant_names(ssp):
@@ -874,8 +875,9 @@ def markdown(res) -> str:
         lines += ["", "ftlm run's wall beyond the stepping, opening (SSP read and checked, FMUs extracted and "
                   "instantiated) + closing (FMUs freed, the extraction folder removed): " + "; ".join(parts) + "."]
     lines += ["", "fmpy and libcosim couple the FMUs with a one-step delay, under which the paper's fixed-time "
-              "law diverges; on the fixed-time systems they run the SSP as built (it binds a robust set, robust-shaped, "
-              "which survives that coupling; fmpy gets the bound values as its parameter set) over the full span, "
+              "law diverges; on the fixed-time systems they run the SSP as built (its default binding, the FMUs' start "
+              "values: where those are the paper's law, a long span stops at its barrier; fmpy gets the bound values "
+              "as its parameter set) over the full span, "
               "and are compared with ftlm run of that same SSP (the rows marked 'the SSP as built'); the other "
               "routes time the paper's law (paper-simulation).", ""]
     lines += ["Per FMU, driven alone (inputs replayed from the closed loop), per step setReal -> getReal -> doStep. "

@@ -1,5 +1,5 @@
 """Reliability II, items 3 and 4: no silent coercion or drop, no overflow, no traceback
-(issue 16; docs/reliability.md).
+(docs/reliability.md).
 
 Each probe used to run (exit 0) with a silently wrong model, or end in a traceback;
 now it is one error line naming the file, element and value, or a conversion this

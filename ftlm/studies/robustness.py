@@ -1,6 +1,6 @@
 """``ftlm study robustness``: which controller configuration survives which coupling and step size.
 
-The sampled-data question the paper's continuous-time proof leaves open (issue 14). Every
+The sampled-data question the paper's continuous-time proof leaves open. Every
 configuration (``CONFIGURATIONS``: the law as written, each shipped fixed-time set, PSF; the
 rig sets carry the virtual rig's sensor models) runs on its SSP under both couplings of the
 master (Gauss-Seidel, and Jacobi: the one-step torque delay of libcosim and fmpy's
@@ -8,7 +8,7 @@ simulate_ssp, bit-identical to libcosim) at every step size of ``STEP_SIZES``, 2
 paper's reference. On the sweep machinery (:mod:`ftlm_batch`): local worker processes or a
 Dask cluster (``--scheduler``), results resumable in ``<output>/runs.csv``.
 
-The shaped-reference rows feed the controller issue 15's input-shaped reference (ZVD at the
+The shaped-reference rows feed the controller the input-shaped reference (ZVD at the
 plant's first clamped-hub mode, ZV at the second); their errors are against the shaped reference.
 
 Per run (``ftlm_batch.sweep.execute``): completed or not (the time of the refused step),
@@ -36,7 +36,7 @@ __all__ = ["CONFIGURATIONS", "STEP_SIZES", "COUPLINGS", "robustness_spec", "robu
 
 #: key -> (label, SSP stem, parameter set, overrides). A configuration whose set the SSP does
 #: not ship is left out and named in the report (a set another branch adds runs here once it
-#: is shipped). The shaped rows are issue 15's input-shaped reference (ZVD + ZV at the plant's
+#: is shipped). The shaped rows are the input-shaped reference (ZVD + ZV at the plant's
 #: clamped-hub modes, parameter sets shaped, virtual-rig-shaped, paper-decoupled-shaped,
 #: robust-shaped).
 CONFIGURATIONS = {
