@@ -31,7 +31,7 @@ def test_study_writes_the_table_and_the_figure(built_products, tmp_path, capsys)
 
 
 def test_a_configuration_the_ssp_does_not_ship_is_named_not_run(built_products, tmp_path, monkeypatch):
-    from ftlm import robustness
+    from ftlm.studies import robustness
 
     monkeypatch.setitem(robustness.CONFIGURATIONS, "future", ("a set not shipped yet", "FTLM", "no-such-set", {}))
     monkeypatch.setitem(robustness.CONFIGURATIONS, "heavier", ("PSF, payload", "FTLM_PSF", "paper-simulation",
