@@ -236,8 +236,10 @@ def _cell_ecos(spec):
             end = {s: get(s) for s in STATE}
             if any(v != v for v in end.values()):
                 break
-    result = {"status": "completes", "time": float(t), "end": {s: get(s) for s in STATE},
-              "probes": {name: get(name) for name, _v in spec["probes"].values()}}
+    # Ecos's getters read its own cache of the variables: a parameter it did not set reads 0.0 (seen
+    # with no set applied), so without a set there is nothing to read back
+    probes = None if spec["parameter_set"] is None else {name: get(name) for name, _v in spec["probes"].values()}
+    result = {"status": "completes", "time": float(t), "end": {s: get(s) for s in STATE}, "probes": probes}
     sim.terminate()
     return result
 
