@@ -363,9 +363,9 @@ def _cell_text(cell, reference, h) -> str:
     if cell["status"] == "not run":
         return "not run"
     c = compare_cells(cell, reference, h)
-    if cell["status"] == "fails" and cell.get("time") in (None, 0.0) and "cannot load" in cell.get("error", "") \
-            or cell["status"] == "fails" and reference["status"] == "completes" and (cell.get("time") or 0) < h:
-        return "**cannot run** (1)"
+    if cell["status"] == "fails" and (cell.get("time") or 0.0) < h and not (
+            reference["status"] == "fails" and (reference.get("time") or 0.0) < h):
+        return "**cannot run** (1)"   # refused before its first step, where ours ran
     if cell["status"] == "fails":
         text = f"stops at {cell['time']:.4g} s" if cell.get("time") is not None else "stops"
     elif c["max_difference"] == 0.0:
@@ -431,22 +431,47 @@ def _failure_notes(results) -> list[str]:
     reasons = {}
     for (ssp, _s, importer), cell in sorted(results.items()):
         if cell["status"] == "fails" and importer not in ("ours", "ours-jacobi"):
-            why = (cell.get("error") or "")[:220]
+            # one line per reason: without the temporary folders and the step's numbers
+            why = re.sub(r"/tmp/\S*?/(binaries/)", r"<unpacked FMU>/\1", cell.get("error") or "")
+            why = re.sub(r"t = [0-9.]+ s", "t = ... s", why)[:220]
             reasons.setdefault((importer, why), []).append(ssp)
     notes = []
-    for (importer, why), where in reasons.items():
+    for (importer, why), where in sorted(reasons.items()):
         notes.append(f"- {importer} on {', '.join(sorted(set(where)))}: {why}")
-    return (["(1) cannot run: the importer did not load or run the package at all. What the importers "
-             "said, once per reason:", ""] + notes) if notes else []
+    return (["(1) cannot run: the importer refused the package before its first step, where ours ran it. "
+             "What the importers said where they stopped or could not run, once per reason:", ""] + notes) \
+        if notes else []
 
 
-def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, cofmupy=None, log=print) -> dict:
+def _digest(path: Path) -> str:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+
+
+def _load_cells(path: Path | None) -> dict:
+    if path is None or not path.is_file():
+        return {}
+    cells = {}
+    for line in path.read_text().splitlines():
+        if line.strip():
+            row = json.loads(line)
+            cells[tuple(row["key"])] = row["cell"]
+    return cells
+
+
+def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, cofmupy=None, log=print,
+               cells_file: Path | None = None) -> dict:
     """Run the cells; return {(ssp, set, importer): cell}. ``sets``: None for every shipped set
-    (and the default binding), else a list of names (unknown names are an error)."""
+    (and the default binding), else a list of names (unknown names are an error). ``cells_file``:
+    a JSON-lines record of every cell, keyed by the SSP's content, the set, the importer, the span
+    and the step; a cell already there is not run again (a resumed or re-rendered matrix)."""
+    from ftlm_io.atomic import write_text
     from ssp.package import SSPPackage
 
     from ..systems import DEFAULT_SET
 
+    done = _load_cells(cells_file)
     results = {}
     sets_by_ssp = {}
     for ssp in ssps:
@@ -462,10 +487,19 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
                 raise FtlmError(f"study interop: {ssp}.ssp ships no set {', '.join(unknown)} ({', '.join(names)})")
             names = [n for n in names if n in sets]
         sets_by_ssp[ssp] = names
+        digest = _digest(path)
         for set_name in names:
             for importer in importers:
-                cell = run_cell(importer, path, set_name, DEFAULT_SET, stop, h, cofmupy)
+                key = (ssp, digest, set_name, importer, stop, h)
+                cached = key in done
+                cell = done[key] if cached else run_cell(importer, path, set_name, DEFAULT_SET, stop, h, cofmupy)
                 results[(ssp, set_name, importer)] = cell
+                if cells_file is not None and not cached:
+                    done[key] = cell
+                    write_text(cells_file, "".join(json.dumps({"key": list(k), "cell": c}) + "\n"
+                                                   for k, c in done.items()), what="interop cells")
+                if cached:
+                    continue
                 log(f"{ssp} {set_name} {importer}: {cell['status']}"
                     f"{'' if cell.get('time') is None else ' t = %.4g' % cell['time']} ({cell['wall_s']:.2f} s)"
                     f"{'' if cell['status'] == 'completes' else ': ' + (cell.get('error') or '')[:160]}")
@@ -500,6 +534,8 @@ def add_arguments(p) -> None:
     p.add_argument("--ssps", nargs="+", default=list(SSPS), choices=SSPS, metavar="SYSTEM")
     p.add_argument("--sets", nargs="+", default=None, metavar="NAME", help="default: every shipped set")
     p.add_argument("--stop-time", type=float, default=20.0)
+    p.add_argument("--cells", type=Path, default=Path("results/interop/cells.jsonl"),
+                   help="the record of every cell run (a cell already there for the same SSP content is reused)")
     p.add_argument("--cofmupy-python", default=None, metavar="PYTHON",
                    help=f"the Python CoFmuPy is installed in (default: ${COFMUPY_ENV}, else .venv-cofmupy/bin/python)")
     p.add_argument("--quiet", action="store_true")
@@ -512,7 +548,7 @@ def run(args) -> int:
 
     say(f"load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     out = run_matrix(args.build_dir, args.ssps, args.importers, args.sets, args.stop_time, 1e-3,
-                     args.cofmupy_python, log=say)
+                     args.cofmupy_python, log=say, cells_file=args.cells)
     command = "ftlm study interop"
     for flag, value, default in (("--importers", args.importers, list(IMPORTERS)), ("--ssps", args.ssps, list(SSPS)),
                                  ("--sets", args.sets, None)):
