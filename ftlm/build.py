@@ -77,17 +77,13 @@ def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> d
         def quiet(_message):
             pass
 
-        from ssp.variants import with_default_variant
-
         for version in versions:
             # FTLM, FTLM_PSF -> the SSP of this version (FTLM.ssp or FTLM_fmi3.ssp, ...)
             system = {name.removesuffix("_fmi3"): path for name, path in ssps[version].items()}
             with tempfile.TemporaryDirectory(prefix="ftlm-cross-check-") as tmp:
-                # bundles are recorded at the FMUs' default parameters: the paper-simulation
-                # variant binds exactly them (so does the default binding, generated from them,
-                # as long as the FMUs' defaults are the paper's; the bundles refuse other values)
-                system["FTLM"] = with_default_variant(system["FTLM"], "paper-simulation",
-                                                      Path(tmp) / Path(system["FTLM"]).name)
+                # bundles are recorded at the FMUs' default parameters (they refuse other values):
+                # the default binding is generated from them, whatever they become, so the SSPs
+                # are used as built
                 # native model -> (an SSP with it in a component's place, that component)
                 swaps = {"FTLMPlantNative": ("FTLM", "plant", NATIVE_PLANT_MAP),
                          "RigidArm2": ("FTLM", "plant", RIGID_ARM_MAP),
