@@ -70,13 +70,17 @@ def write_bundle(out_dir, model: str, fmu_path: Path, ssp_path: Path, component:
     from ftlm_cosim.master import simulate
     from ssp.package import SSPPackage
 
+    def _literal(start) -> float:   # a modelDescription start value: a number, or a Boolean's true/false
+        text = str(start).strip()
+        return {"true": 1.0, "false": 0.0}.get(text) if text in ("true", "false") else float(text)
+
     with SSPPackage(ssp_path) as pkg:
         comp = pkg.components.get(component)
         if comp is None:
             raise FtlmError(f"cross-check {model}: {ssp_path} has no component {component}")
         for (c, v), p in pkg.parameter_values.items():
             start = comp.variables[v].start if c == component else None
-            if c == component and start is not None and float(start) != float(p.value):
+            if c == component and start is not None and _literal(start) != float(p.value):
                 raise FtlmError(f"cross-check {model}: {ssp_path} binds {c}.{v} = {p.value}, but the FMU's "
                                 f"default is {start}: the bundle's reference must use the defaults")
         inputs = [k.name for k in comp.connectors.values() if k.kind == "input" and k.type == "Real"]
