@@ -101,18 +101,21 @@ def test_third_party_plant_parameters_it_lacks_are_dropped_with_one_warning(prod
                        f"RigidArm2.fmu does not have: {RIGID_ARM_LACKS}\n")
     with zipfile.ZipFile(saved) as zf:
         texts = {n: zf.read(n).decode() for n in zf.namelist() if n.endswith((".ssd", ".ssv"))}
-    # the default and one variant per shipped set
-    assert len([n for n in texts if n.endswith(".ssd")]) == 1 + len(PARAMETER_SETS)
+    # the default, its variant defaults.ssd (the FMUs' start values) and one variant per shipped set
+    assert len([n for n in texts if n.endswith(".ssd")]) == 2 + len(PARAMETER_SETS)
     for name, text in texts.items():
         assert 'name="b_l1"' not in text and 'name="plant.b_l1"' not in text, name
         assert 'name="plant.encoder_lines"' not in text and "FTLMPlant.fmu" not in text, name
         validate(text.encode(), "ssd" if name.endswith(".ssd") else "ssv", name)
     # every set still runs on the rigid arm, which keeps its own deadband defaults
+    with SSPPackage(product["FTLM_PSF"]) as original:   # its default binding: the FMUs' start values
+        start_k1 = original.parameter_values[("controller", "K1_1")].value
     for set_name in variant_names(saved):
         with SSPPackage(with_default_variant(saved, set_name, tmp_path / f"{set_name}.ssp")) as pkg:
             assert pkg.components["plant"].source == "resources/RigidArm2.fmu"
             assert not [v for c, v in pkg.parameter_values if c == "plant"]
-            assert pkg.parameter_values[("controller", "K1_1")].value == PARAMETER_SETS[set_name]["controller.K1_1"]
+            expected = PARAMETER_SETS[set_name]["controller.K1_1"] if set_name in PARAMETER_SETS else start_k1
+            assert pkg.parameter_values[("controller", "K1_1")].value == expected, set_name
     r = read_csv(str(out_csv))
     assert np.array_equal(r["controller.theta1"], r["plant.q1"]) and np.abs(r["plant.q1"]).max() > 0
 
