@@ -101,18 +101,21 @@ def test_third_party_plant_parameters_it_lacks_are_dropped_with_one_warning(prod
                        f"RigidArm2.fmu does not have: {RIGID_ARM_LACKS}\n")
     with zipfile.ZipFile(saved) as zf:
         texts = {n: zf.read(n).decode() for n in zf.namelist() if n.endswith((".ssd", ".ssv"))}
-    # the default and one variant per shipped set
-    assert len([n for n in texts if n.endswith(".ssd")]) == 1 + len(PARAMETER_SETS)
+    # the default, its variant defaults.ssd (the FMUs' start values) and one variant per shipped set
+    assert len([n for n in texts if n.endswith(".ssd")]) == 2 + len(PARAMETER_SETS)
     for name, text in texts.items():
         assert 'name="b_l1"' not in text and 'name="plant.b_l1"' not in text, name
         assert 'name="plant.encoder_lines"' not in text and "FTLMPlant.fmu" not in text, name
         validate(text.encode(), "ssd" if name.endswith(".ssd") else "ssv", name)
     # every set still runs on the rigid arm, which keeps its own deadband defaults
+    with SSPPackage(product["FTLM_PSF"]) as original:   # its default binding: the FMUs' start values
+        start_k1 = original.parameter_values[("controller", "K1_1")].value
     for set_name in variant_names(saved):
         with SSPPackage(with_default_variant(saved, set_name, tmp_path / f"{set_name}.ssp")) as pkg:
             assert pkg.components["plant"].source == "resources/RigidArm2.fmu"
             assert not [v for c, v in pkg.parameter_values if c == "plant"]
-            assert pkg.parameter_values[("controller", "K1_1")].value == PARAMETER_SETS[set_name]["controller.K1_1"]
+            expected = PARAMETER_SETS[set_name]["controller.K1_1"] if set_name in PARAMETER_SETS else start_k1
+            assert pkg.parameter_values[("controller", "K1_1")].value == expected, set_name
     r = read_csv(str(out_csv))
     assert np.array_equal(r["controller.theta1"], r["plant.q1"]) and np.abs(r["plant.q1"]).max() > 0
 
@@ -211,3 +214,42 @@ def test_replaced_ssp_is_self_contained(product, tmp_path):
     with SSPPackage(moved) as pkg:
         assert pkg.components["plant"].source == "resources/RigidArm2.fmu"
         assert {k.unit for k in pkg.components["plant"].connectors.values() if k.kind == "input"} == {"N.m"}
+
+
+def test_two_of_ours_mapped_to_one_of_theirs_is_refused(product, tmp_path, capsys):
+    # a saved SSV would hold plant.deadband_hi1 twice (1.0 and -1.0): which one an importer kept
+    # would decide the run, so nothing is written and one line names both mappings
+    saved = tmp_path / "twice.ssp"
+    args = [a for k, v in RIGID_ARM_MAP.items() if k not in ("b_l1",) for a in ("--map", f"{k}={v}")]
+    code, out = _run(["run", str(product["FTLM_PSF"]), "--replace", f"plant={product['RigidArm2']}", *args,
+                      "--map", "b_l1=deadband_hi1", "--save", str(saved), "--stop-time", "0.01", "--quiet",
+                      "--output", str(tmp_path / "twice.csv")], capsys)
+    assert code == 1
+    line, = out.err.splitlines()
+    assert line.startswith("ftlm: error: --map b_r1=deadband_hi1 and --map b_l1=deadband_hi1 give two of our "
+                           "variables the one name 'deadband_hi1'"), line
+    assert not saved.exists() and not (tmp_path / "twice.csv").exists()
+
+
+def test_mapping_onto_a_name_that_another_of_ours_keeps_is_refused(product, tmp_path):
+    # --map b_r1=b_l1 with the native plant: b_l1 is bound and keeps its own name
+    with pytest.raises(FtlmError) as e:
+        replace_component(product["FTLM"], "plant", product["FTLMPlantNative"], {"b_r1": "b_l1"},
+                          tmp_path / "x.ssp")
+    assert "--map b_r1=b_l1 and b_l1 (unmapped, keeps its name) give two of our variables the one name 'b_l1'" \
+        in str(e.value) or "b_l1 (unmapped, keeps its name) and --map b_r1=b_l1" in str(e.value)
+    assert not (tmp_path / "x.ssp").exists()
+
+
+def test_one_of_ours_mapped_twice_is_refused(product, capsys):
+    code, out = _run(["run", str(product["FTLM"]), "--replace", f"plant={product['RigidArm2']}",
+                      "--map", "b_r1=deadband_hi1", "--map", "b_r1=deadband_hi2", "--quiet"], capsys)
+    assert code == 1
+    line, = out.err.splitlines()
+    assert line == ("ftlm: error: --map b_r1=deadband_hi1 and --map b_r1=deadband_hi2: b_r1 is mapped twice"), line
+
+
+def test_several_of_ours_left_out_is_not_a_collision():
+    from ssp.replace import parse_mapping
+
+    assert parse_mapping(["alpha1=", "alpha2=", "theta1=q1"]) == {"alpha1": "", "alpha2": "", "theta1": "q1"}
