@@ -108,13 +108,13 @@ def _exp2_table() -> tuple:
         for _ in range(7):
             v = isqrt(v)
         t_hi = v / (1 << precision)                     # int / int: correctly rounded
-        table.append((t_hi, (v - int(t_hi * 2.0 ** precision)) / (1 << precision)))
+        table.append((t_hi, (v - int(t_hi * float(1 << precision))) / (1 << precision)))   # exact product
     return tuple(table)
 
 
 EXP2_TABLE = _exp2_table()
 _INF = float("inf")
-_NAN = _from_bits(0x7FF8000000000000)                  # the default quiet NaN, as C's NAN
+_NAN = _from_bits(0x7FF8000000000000)                  # the default quiet NaN (ieee_math.h returns these bits)
 _ONE_BITS = 0x3FF0000000000000
 _SQRT_HALF_OFFSET = _ONE_BITS - _bits(float.fromhex("0x1.6a09e667f3bcdp-1"))   # carries when m >= sqrt 2
 _SIGN = 1 << 63
@@ -123,7 +123,6 @@ _MIN_NORMAL_BITS = 0x0010000000000000
 _TWO_54 = float.fromhex("0x1p54")
 _ROUND_17 = 1 << 35                                    # adding it and clearing the low 36 bits rounds
 _MASK_17 = ~((1 << 36) - 1)                            # a mantissa to 17 significant bits
-_MASK_17_U = (1 << 64) + _MASK_17                      # the same as an unsigned 64-bit mask
 
 # ---------------------------------------------------------------- scalar forms
 
@@ -162,11 +161,9 @@ def log1p(x: float) -> float:
     f = _from_bits(ub - (k << 52)) - 1.0
     s = f / (2.0 + f)
     z = s * s
-    c = LOG_COEFFICIENTS
-    R = c[10]
-    for i in range(9, -1, -1):
-        R = c[i] + z * R
-    R = z * R
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10 = LOG_COEFFICIENTS
+    R = z * (c0 + z * (c1 + z * (c2 + z * (c3 + z * (c4 + z * (c5 + z * (c6 + z * (c7 + z * (c8 + z * (c9
+                                                                                              + z * c10))))))))))
     hfsq = 0.5 * (f * f)
     kf = float(k)
     return kf * LN2_HI + (f - (hfsq - (s * (hfsq + R) + (kf * LN2_LO + e / u))))

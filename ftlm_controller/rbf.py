@@ -24,18 +24,19 @@ operation here is an IEEE operation with one defined order, so that the native
 C controller can repeat it bit for bit. The nine terms of a half exponent are
 multiplied elementwise and summed in the order above by ``np.add.accumulate``
 (a sequential sum by definition: partial sum t is the sum of terms 0..t);
-the exponentials are ``math.exp`` (the C library's ``exp``), element by
-element: ``np.exp`` of a float64 array may use numpy's own SIMD exponential
-(it does on AVX-512 machines), which differs from the C library's in the last
-bit for a few per cent of arguments, and a matrix product (``np.dot``) sums in
-the order and with the fused multiply-adds of the BLAS kernel chosen at run time.
+the exponentials are ``ieee_math``'s exp, one vectorised call over all halves
+(``bind_exp``), the same bits as its scalar form and as ``ftlm_exp`` in C on
+every platform: neither the C library's ``exp`` (its last bit differs between C
+libraries) nor ``np.exp`` (numpy's own SIMD exponential on AVX-512 machines). A
+matrix product (``np.dot``) is not used either: it sums in the order and with the
+fused multiply-adds of the BLAS kernel chosen at run time.
 """
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
+
+from .ieee_math import bind_exp, exp_array
 
 __all__ = ["N_INPUTS", "N_NODES", "N_TERMS", "cube_centres", "gaussian_rbf", "GaussianRBFBank"]
 
@@ -56,7 +57,7 @@ def gaussian_rbf(S, xi: float, centres: np.ndarray | None = None) -> np.ndarray:
     """Reference (direct, allocating) evaluation of eq. 10: exp(-|S - eta_k|^2 / xi^2)."""
     c = cube_centres() if centres is None else centres
     d = np.asarray(S, dtype=float)[None, :] - c
-    return np.exp(-np.sum(d * d, axis=1) / (xi * xi))
+    return exp_array(-np.sum(d * d, axis=1) / (xi * xi))
 
 
 class GaussianRBFBank:
@@ -71,7 +72,8 @@ class GaussianRBFBank:
         t = 0..3: S_(4h+t),  t = 4..7: S_(4h+t-4)^2,  t = 8: 1,
         K[t] = 2 w eta_a,t (t < 4),  -w (4 <= t < 8),  -4 w (t = 8),  w = 1/xi_r^2,
 
-    then A_a = exp(exponent) (``math.exp``) and z_(16 a + b) = A_a * B_b.
+    then A_a = exp(exponent) (``ieee_math.exp``, all halves in one vectorised call) and
+    z_(16 a + b) = A_a * B_b.
     """
 
     def __init__(self, widths) -> None:
@@ -140,14 +142,14 @@ class GaussianRBFBank:
             raise ValueError(f"RBF terms must be a float64 vector of {N_TERMS * 2 * self.rows} values")
         terms3 = terms.reshape(N_TERMS, 2 * self.rows, 1)
         K, products, sums, exponents = self._K, self._products, self._sums, self._exponents
-        halves = self._halves.reshape(-1)
+        exp_halves = bind_exp(exponents, self._halves.reshape(-1))
         h_lo, h_hi = self._h_lo[:, None], self._h_hi[:, None]            # (rows, 1, 16, 1), (rows, 1, 1, 16)
-        multiply, accumulate, exp = np.multiply, np.add.accumulate, math.exp
+        multiply, accumulate = np.multiply, np.add.accumulate
 
         def evaluate():
             multiply(terms3, K, out=products)              # each term of each half exponent
             accumulate(products, axis=0, out=sums)          # sequential sum over the 9 terms
-            halves[:] = list(map(exp, exponents.tolist()))  # the C library's exp, per element
+            exp_halves()                                    # A, B: ieee_math's exp, elementwise
             multiply(h_lo, h_hi, out=out4)                 # Z = A (x) B, into every copy
             return out
 

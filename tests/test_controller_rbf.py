@@ -5,6 +5,7 @@ import math
 import numpy as np
 
 from ftlm_controller import GaussianRBFBank, cube_centres, gaussian_rbf
+from ftlm_controller.ieee_math import exp
 
 
 def test_centres_are_exactly_the_cube_corners():
@@ -60,7 +61,8 @@ def _pairwise(a):
 
 
 def _scalar_layer(S, xi):
-    """Z(S) as rbf.py documents it: per half, the 9 terms summed in order, math.exp, A (x) B."""
+    """Z(S) as rbf.py documents it: per half, the 9 terms summed in order, ieee_math's scalar
+    exp, A (x) B."""
     iw = 1.0 / (xi * xi)
     halves = []
     for h in (0, 1):
@@ -72,7 +74,7 @@ def _scalar_layer(S, xi):
             e = terms[0]
             for term in terms[1:]:
                 e = e + term
-            half.append(math.exp(e))
+            half.append(exp(e))
         halves.append(half)
     return [halves[0][k >> 4] * halves[1][k & 15] for k in range(256)]
 

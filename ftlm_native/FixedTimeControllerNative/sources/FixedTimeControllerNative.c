@@ -6,8 +6,9 @@
  *
  * Bit-identical to ftlm_controller as the pythonfmu FMU drives it: every function below
  * names the Python it repeats, and repeats its IEEE operations in the same order (built
- * with -ffp-contract=off, no fast-math; exp, log1p, sqrt and cbrt are the C library's, as
- * Python's math module calls them). The sums over the 256 nodes are numpy's pairwise
+ * with -ffp-contract=off, no fast-math). The basis's exp is ftlm_exp (ieee_math.h, the C form
+ * of ftlm_controller/ieee_math.py: the same bits on every platform); log1p, sqrt and cbrt are
+ * the C library's, as Python's math module calls them. The sums over the 256 nodes are numpy's pairwise
  * summation (what np.add.reduce does on a contiguous row), the sums of the 9 terms of a
  * half exponent are sequential (np.add.accumulate).
  *
@@ -47,6 +48,7 @@ typedef struct {
 } ModelState;
 
 #include "fmi_slave.h"
+#include "ieee_math.h"
 
 #define P(name) (inst->values[VR_##name])
 
@@ -182,7 +184,7 @@ static double node_dot(const double *x, const double *y) {
 /* GaussianRBFBank.bind/evaluate: Z_j = A (x) B (eq. 10). Half h of layer j has inputs
    s_t = S_(4h+t); its exponent at corner a of [-1,1]^4 (eta_t = +1 where bit 3 - t of a is
    set) is the sequential sum of the terms s_t (2w eta_t) (t < 4), s_t^2 (-w), 1 (-4 w),
-   w = 1/xi^2; A_a = exp(exponent); z_(16 a + b) = A_a B_b. */
+   w = 1/xi^2; A_a = ftlm_exp(exponent) (ieee_math.exp); z_(16 a + b) = A_a B_b. */
 static void evaluate_layers(ModelState *m, const double v[10], const double vv[10]) {
     int j, h, a, b;
     for (j = 0; j < m->layers; j++) {
@@ -201,7 +203,7 @@ static void evaluate_layers(ModelState *m, const double v[10], const double vv[1
                 e = e + vv[idx[2]] * k_sq;
                 e = e + vv[idx[3]] * k_sq;
                 e = e + 1.0 * k_const;
-                half[h][a] = exp(e);
+                half[h][a] = ftlm_exp(e);
             }
         }
         for (a = 0; a < 16; a++)
