@@ -318,7 +318,8 @@ def cbrt_array(x) -> np.ndarray:
     sign = b & np.int64(-_SIGN)                          # the sign bit (int64 -2^63)
     ab = b & np.int64(_ABS)
     subnormal = ab < _MIN_NORMAL_BITS
-    ab = np.where(subnormal, (ab.view(np.float64) * _TWO_54).view(np.int64), ab)
+    scaled = (np.where(subnormal, ab.view(np.float64), 0.0) * _TWO_54).view(np.int64)   # only where subnormal
+    ab = np.where(subnormal, scaled, ab)
     scale = np.where(subnormal, -18, 0)
     q = ((ab >> 52) - 1023) // 3
     mb = ab - ((3 * q) << 52)

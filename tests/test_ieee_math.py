@@ -275,6 +275,16 @@ def test_module_uses_no_libm_and_parses_as_python_310():
     assert used <= allowed_np, used - allowed_np
 
 
+def test_vectorised_forms_raise_no_floating_point_error_on_their_domain():
+    """No overflow, invalid or division flag from the special-case handling: exp only overflows
+    where the result does (x > 709.78), log1p and cbrt never on finite arguments in their domain."""
+    x = np.concatenate([-np.exp(np.linspace(-700, 700, 2000)), np.exp(np.linspace(-745, 709, 2000)), [0.0, -0.0]])
+    with np.errstate(over="raise", invalid="raise", divide="raise"):
+        exp_array(x[x <= 709.0])
+        log1p_array(x[x > -1.0])
+        cbrt_array(np.concatenate([x, [5e-324, -5e-324, 1.7976931348623157e308]]))
+
+
 def test_bind_exp_checks_its_arrays_and_may_write_in_place():
     x = np.linspace(-30.0, 0.0, 64)
     expected = exp_array(x)
