@@ -44,9 +44,10 @@ log1p(x):
 cbrt(x):
     |x| = 2^(3q) m with m in [1, 8) from the bits (subnormals first scaled by 2^54);
     y0 from the bits (exponent / 3), two Newton steps y <- y - (y - m/y^2)/3 (relative error
-    about 2e-5), y rounded to t with 17 significant bits so that t^3 is exact;
-    rho = (m - t^3)/t^3, cbrt(m) = t + t rho (1/3 - rho/9 + 5 rho^2/81 - 10 rho^3/243);
-    cbrt(x) = sign(x) 2^q cbrt(m). +-0, +-inf and NaN are returned as they are.
+    about 2e-5), y rounded to t with 17 significant bits (Veltkamp: v = (2^36 + 1) y,
+    t = v - (v - y)) so that t^3 is exact; rho = (m - t^3)/t^3,
+    cbrt(m) = t + t rho (1/3 - rho/9 + 5 rho^2/81 - 10 rho^3/243); cbrt(x) = sign(x) 2^q cbrt(m)
+    (the product by 2^q exact). +-0, +-inf and NaN are returned as they are.
 """
 
 from __future__ import annotations
@@ -121,8 +122,7 @@ _SIGN = 1 << 63
 _ABS = (1 << 63) - 1
 _MIN_NORMAL_BITS = 0x0010000000000000
 _TWO_54 = float.fromhex("0x1p54")
-_ROUND_17 = 1 << 35                                    # adding it and clearing the low 36 bits rounds
-_MASK_17 = ~((1 << 36) - 1)                            # a mantissa to 17 significant bits
+_SPLIT_17 = float((1 << 36) + 1)                       # Veltkamp's splitter: t = y rounded to 17 bits
 
 # ---------------------------------------------------------------- scalar forms
 
@@ -184,12 +184,12 @@ def cbrt(x: float) -> float:
     y = _from_bits(_ONE_BITS + (mb - _ONE_BITS) // 3)
     y = y - (y - m / (y * y)) / 3.0
     y = y - (y - m / (y * y)) / 3.0
-    t = _from_bits((_bits(y) + _ROUND_17) & _MASK_17)
+    v = y * _SPLIT_17
+    t = v - (v - y)                                     # y to 17 significant bits (Veltkamp)
     t3 = t * t * t
     rho = (m - t3) / t3
     c0, c1, c2, c3 = CBRT_COEFFICIENTS
-    y = t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))
-    y = _from_bits(_bits(y) - _ONE_BITS + ((q + scale + 1023) << 52))     # 2^(q + scale) y, exact
+    y = (t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))) * _from_bits((q + scale + 1023) << 52)
     return -y if x < 0.0 else y
 
 
@@ -327,11 +327,11 @@ def cbrt_array(x) -> np.ndarray:
     y = (_ONE_BITS + (mb - _ONE_BITS) // 3).view(np.float64)
     y = y - (y - m / (y * y)) / 3.0
     y = y - (y - m / (y * y)) / 3.0
-    t = ((y.view(np.int64) + _ROUND_17) & _MASK_17).view(np.float64)
+    v = y * _SPLIT_17
+    t = v - (v - y)
     t3 = t * t * t
     rho = (m - t3) / t3
     c0, c1, c2, c3 = CBRT_COEFFICIENTS
-    y = t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))
-    rb = (y.view(np.int64) - _ONE_BITS + ((q + scale + 1023) << 52)) | sign
-    out = np.where(special, x, rb.view(np.float64))
+    y = (t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))) * ((q + scale + 1023) << 52).view(np.float64)
+    out = np.where(special, x, (y.view(np.int64) | sign).view(np.float64))
     return out.reshape(a.shape)

@@ -237,7 +237,7 @@ static inline double ftlm_cbrt(double x) {
     const uint64_t one_bits = 0x3ff0000000000000u;
     uint64_t ab, mb;
     int64_t q, scale = 0;
-    double m, y, t, t3, rho;
+    double m, y, v, t, t3, rho;
     if (x == 0.0 || x != x || x == ftlm_from_bits(0x7ff0000000000000u) || x == ftlm_from_bits(0xfff0000000000000u))
         return x;
     ab = ftlm_bits(x) & 0x7fffffffffffffffu;
@@ -251,11 +251,11 @@ static inline double ftlm_cbrt(double x) {
     y = ftlm_from_bits(one_bits + (mb - one_bits) / 3u);
     y = y - (y - m / (y * y)) / 3.0;
     y = y - (y - m / (y * y)) / 3.0;
-    t = ftlm_from_bits((ftlm_bits(y) + ((uint64_t)1 << 35)) & ~(((uint64_t)1 << 36) - 1u));   /* 17 bits */
+    v = y * 0x1.000000001p+36;                           /* (2^36 + 1) y: Veltkamp's split */
+    t = v - (v - y);                                     /* y to 17 significant bits */
     t3 = t * t * t;                                      /* exact */
     rho = (m - t3) / t3;
-    y = t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))));
-    y = ftlm_from_bits(ftlm_bits(y) - one_bits + ((uint64_t)(q + scale + 1023) << 52));   /* 2^(q + scale) y */
+    y = (t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))) * ftlm_from_bits((uint64_t)(q + scale + 1023) << 52);
     return x < 0.0 ? -y : y;
 }
 
