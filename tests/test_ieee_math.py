@@ -258,6 +258,46 @@ def test_header_compiles_for_the_cross_targets_without_fused_operations(cc, fuse
     assert fused_count("fast") > 0
 
 
+AARCH64_PROGRAM = """#include <stdio.h>
+#include <stdlib.h>
+#include "ieee_math.h"
+/* argv[1]: exp, log1p or cbrt; doubles in on stdin, results out on stdout (native byte order) */
+int main(int argc, char **argv) {
+    double x, y;
+    int f;
+    if (argc != 2) return 2;
+    f = argv[1][0] == 'e' ? 0 : argv[1][0] == 'l' ? 1 : 2;
+    while (fread(&x, sizeof x, 1, stdin) == 1) {
+        y = f == 0 ? ftlm_exp(x) : f == 1 ? ftlm_log1p(x) : ftlm_cbrt(x);
+        if (fwrite(&y, sizeof y, 1, stdout) != 1) return 1;
+    }
+    return 0;
+}
+"""
+
+
+@pytest.mark.parametrize("name", ["exp", "log1p", "cbrt"])
+def test_aarch64_build_gives_the_same_bits_under_qemu(name, tmp_path):
+    """The header compiled for aarch64 (which has fused multiply-add instructions) with the
+    native FMUs' -ffp-contract=off, run under qemu-aarch64: the same bits as Python on the
+    same 10^6 arguments."""
+    cc, qemu = shutil.which("aarch64-linux-gnu-gcc"), shutil.which("qemu-aarch64")
+    if cc is None or qemu is None:
+        pytest.skip("aarch64-linux-gnu-gcc or qemu-aarch64 is not installed")
+    src, exe = tmp_path / "p.c", tmp_path / "p"
+    src.write_text(AARCH64_PROGRAM)
+    subprocess.run([cc, "-std=c99", "-O2", "-ffp-contract=off", "-fno-fast-math", "-Wall", "-Wextra", "-Werror",
+                    "-static", "-I", str(HEADER.parent), str(src), "-o", str(exe)], check=True, capture_output=True)
+    x = _arguments(name)
+    run = subprocess.run([qemu, str(exe), name], input=x.astype("<f8").tobytes(), capture_output=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    from_aarch64 = np.frombuffer(run.stdout, dtype="<f8")
+    expected = np.array([FORMS[name][0](v) for v in x.tolist()])
+    assert from_aarch64.size == x.size
+    differ = np.nonzero(from_aarch64.view(np.uint64) != expected.view(np.uint64))[0]
+    assert differ.size == 0, f"{name}: aarch64 differs in {differ.size} of {x.size}, e.g. x = {x[differ[:3]].tolist()}"
+
+
 def test_module_uses_no_libm_and_parses_as_python_310():
     """No math function but the exact integer isqrt (the table), no numpy transcendental;
     nothing newer than Python 3.10 (math.cbrt is 3.11+)."""
