@@ -4,6 +4,8 @@
 * PSFController: the partial state feedback baseline (eq. 73).
 * ReferenceGenerator: smooth square/step/sine references (Assumption 1).
 * fixed_time_settling_bound / lemma5_settling_time: T_max (eqs. 8, 54, 63-67).
+* ieee_math: exp, log1p, cbrt from IEEE basic operations, the same bits in Python, numpy
+  and C (ftlm_native/common/ieee_math.h); the basis's exponential (eq. 10).
 
 Both controllers share the adapter API: ``tau = ctrl.compute(theta, dtheta, theta_d,
 dtheta_d, ddtheta_d)`` (pure w.r.t. the adaptive state), ``ctrl.advance(dt)`` once

@@ -63,6 +63,20 @@ def test_fmpy_validate_finds_no_problems(product, model):
     # a complete source FMU: any host can rebuild the binary
     assert f"sources/{model}.c" in names and "sources/fmi2Functions.h" in names and "sources/fmi2_slave.h" in names
     assert "sources/slave_common.h" in names   # the part of the slave layer both FMI versions share
+    assert "sources/ieee_math.h" in names      # exp, log1p, cbrt from IEEE basic operations
+
+
+def test_fixed_time_controller_rebuilds_from_its_own_sources(product, tmp_path):
+    """The source FMU compiles with nothing but its sources/ (ieee_math.h included)."""
+    from ftlm_native.build import c_compiler, compiler_flags
+
+    if c_compiler() is None:
+        pytest.skip("no C compiler")
+    with zipfile.ZipFile(product["FixedTimeControllerNative"]) as zf:
+        zf.extractall(tmp_path)
+    sources = tmp_path / "sources"
+    subprocess.run([c_compiler(), *compiler_flags(), "-I", str(sources), "-o", str(tmp_path / "rebuilt.so"),
+                    str(sources / "FixedTimeControllerNative.c"), "-lm"], check=True, capture_output=True)
 
 
 def _run(path, torques, start_values=None, outputs=OUTPUTS, h=1e-3):
