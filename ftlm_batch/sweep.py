@@ -557,9 +557,10 @@ class DaskBackend:
     name = "dask"
 
     def __init__(self, scheduler, sources: dict):
-        from distributed import Client
+        from ftlm_io.extras import require
 
-        self.client = scheduler if hasattr(scheduler, "submit") else Client(scheduler)
+        distributed = require("distributed", "batch", "a sweep on a Dask cluster (--scheduler)")
+        self.client = scheduler if hasattr(scheduler, "submit") else distributed.Client(scheduler)
         self._own = self.client is not scheduler
         self.sources = {}
         for key, path in sources.items():
