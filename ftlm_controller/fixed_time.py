@@ -64,6 +64,7 @@ import numpy as np
 
 from .gains import BARRIER_SATURATE, FixedTimeGains
 from .rbf import N_NODES, GaussianRBFBank
+from .sampled import EXPLICIT, SampledData, solve_implicit_f2
 
 __all__ = [
     "BarrierViolation",
@@ -205,8 +206,11 @@ class FixedTimeController:
     compute) and ``barrier_message`` ('' when ok).
     """
 
-    def __init__(self, gains: FixedTimeGains | None = None) -> None:
+    def __init__(self, gains: FixedTimeGains | None = None, sampling: SampledData | None = None) -> None:
         self.gains = gains if gains is not None else FixedTimeGains()
+        # None: the law as written at the sample (explicit); the computation delay of
+        # ``sampling`` is ComputationDelay's (ftlm_controller.sampled), not this class's
+        self.sampling = sampling if sampling is not None else SampledData.as_written()
         g = self.gains
         self._k_b = g.pair("k_b")
         self._K11 = g.pair("K11")
@@ -229,6 +233,15 @@ class FixedTimeController:
         self._gamma = g.pair("Gamma") + g.pair("Gamma_tau")
         self._sigma = g.pair("sigma") + g.pair("sigma_tau")
         self._saturate = g.barrier_guard == BARRIER_SATURATE
+        sd = self.sampling
+        self._implicit = tuple(d != EXPLICIT for d in sd.pair("discretisation"))
+        # per joint: nominal J, B, deadzone right, left, slope; K21/(sqrt(vartheta2) sqrt(2))
+        self._nominal = tuple(zip(sd.pair("nominal_inertia"), sd.pair("nominal_damping"),
+                                  sd.pair("nominal_deadzone_right"), sd.pair("nominal_deadzone_left"),
+                                  sd.pair("nominal_deadzone_slope")))
+        self._band21 = tuple(K21 / sv2 / _SQRT2 for K21, sv2 in zip(self._K21, self._sqrt_v2))
+        self._h = 0.0                               # sample period of the implicit solve
+        self._hub_step = ((0.0, 1.0), (0.0, 1.0))   # per joint (b/(1 + b B), 1/(1 + b B)), b = h/J
         # Basis layers. Z_i(S) depends on joint i only through xi_i; when xi_1 = xi_2 and
         # xi_tau_1 = xi_tau_2 (both paper sets) only 2 distinct layers are evaluated.
         self._shared = g.xi_1 == g.xi_2 and g.xi_tau_1 == g.xi_tau_2
@@ -327,6 +340,7 @@ class FixedTimeController:
         message = ""
         lam = [0.0, 0.0]
         dlam = [0.0, 0.0]
+        slope = [0.0, 0.0]
         L1 = [0.0, 0.0]
         gain = [0.0, 0.0]
         saturate = self._saturate
@@ -371,7 +385,8 @@ class FixedTimeController:
                        - K12 * (dg * Lsq + 2.0 * L * e2 / D))
             L1[i] = L
             lam[i] = bt + dthd[i] - mu_h * e                 # eq. 14
-            dlam[i] = (dbt - mu_h) * (dth[i] - dthd[i]) + ddthd[i]  # lambda1'
+            slope[i] = dbt - mu_h                            # d lambda1 / d f1
+            dlam[i] = slope[i] * (dth[i] - dthd[i]) + ddthd[i]  # lambda1'
             gain[i] = 0.5 / (kb2 - e2) + 1.0
         self.barrier_status = status
         self.barrier_message = message
@@ -416,16 +431,28 @@ class FixedTimeController:
 
         tau = [0.0, 0.0]
         torque = self._torque
+        h = self._h
         for i in (0, 1):
             x = f2[i]
             v2, sv2, K21, c21, c22 = torque[i]
+            if self._implicit[i] and h > 0.0:
+                # the f2 terms at the f2 this torque produces one sample later (ftlm_controller.sampled)
+                beta, keep = self._hub_step[i]
+                l = slope[i] if slope[i] < 0.0 else 0.0
+                outer = 1.0 - h * l
+                alpha = outer * (dth[i] * keep) - lam[i] + h * l * dthd[i] - h * ddthd[i]
+                G, n_dyn, n_dz = gain[i], nn[i], nn[2 + i]
+                _, _, right, left, dz_slope = self._nominal[i]
+                x = solve_implicit_f2(alpha, outer * beta, n_dyn + n_dz, G, c21, self._band21[i], sv2, c22,
+                                      right, left, dz_slope,
+                                      lambda y: self._torque_of(y, G, n_dyn, n_dz, v2, sv2, K21, c21, c22))
             if x * x >= v2:
                 s21 = c21 if x > 0 else -c21                 # K21 sgn / sqrt(2), sgn = +-1
             else:
                 s21 = K21 * (x / sv2) / _SQRT2
             tau[i] = (-gain[i] * x + nn[i] + nn[2 + i]
                       - s21
-                      - c22 * x * x * x)                     # eq. 22, sign corrected
+                      - c22 * x * x * x)                     # eq. 22, sign corrected (_torque_of)
         t0, t1 = tau
         if not (math.isfinite(t0) and math.isfinite(t1)):
             raise ValueError(f"fixed-time controller: non-finite torque {tau} "
@@ -439,6 +466,32 @@ class FixedTimeController:
         self._diag_row = [f1[0], f1[1], f2[0], f2[1], lam[0], lam[1], dlam[0], dlam[1],
                           L1[0], L1[1], nn[0], nn[1], nn[2], nn[3]]
         return out
+
+    @staticmethod
+    def _torque_of(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22):
+        """Eq. 22 (sign corrected) at f2 = x with the barrier gain G and the network outputs
+        n_dyn, n_dz: the operations of compute_flat's torque, in its order."""
+        if x * x >= v2:
+            s21 = c21 if x > 0 else -c21                     # K21 sgn / sqrt(2), sgn = +-1
+        else:
+            s21 = K21 * (x / sv2) / _SQRT2
+        return -G * x + n_dyn + n_dz - s21 - c22 * x * x * x
+
+    def set_sample_period(self, h: float) -> None:
+        """The sample period h of the implicit solve (the step the torque is held over). advance(dt)
+        sets it to dt; before the first step it is 0, where the implicit law is the explicit one."""
+        h = float(h)
+        if not (h >= 0.0 and math.isfinite(h)):
+            raise ValueError(f"sample period h = {h!r} must be finite and >= 0")
+        if h == self._h:
+            return
+        steps = []
+        for J, B, _, _, _ in self._nominal:
+            b = h / J
+            keep = 1.0 / (1.0 + b * B)                        # backward Euler on the damping
+            steps.append((b * keep, keep))
+        self._hub_step = tuple(steps)
+        self._h = h
 
     DIAGNOSTIC_FIELDS = ("f1", "f2", "lambda1", "dlambda1", "barrier_L1", "nn_dynamics", "nn_deadzone",
                          "weight_norm", "weight_tau_norm")
@@ -460,6 +513,8 @@ class FixedTimeController:
             raise ValueError(f"advance: dt = {dt!r} must be finite and >= 0")
         if self._pending:
             self._flush()                    # a second advance without compute in between
+        if dt != self._h:
+            self.set_sample_period(dt)       # the next compute's implicit solve holds over dt
         cur = self._cur
         view = self._views[cur]
         if not self._fresh:
@@ -594,6 +649,7 @@ class FixedTimeController:
             "held_ww": np.array(self._held_ww),
             "held_valid": bool(self._held_valid),
             "fresh": bool(self._fresh),
+            "sample_period": self._h,
         }
 
     def set_state(self, state: dict) -> None:
@@ -627,6 +683,7 @@ class FixedTimeController:
         self._held_ww = ww
         self._held_valid = bool(state["held_valid"])
         self._fresh = bool(state.get("fresh", False))
+        self.set_sample_period(float(state.get("sample_period", 0.0)))
         if self._fresh:
             # psi.Z must belong to the restored weights
             self._held_nn = self._gram_of(cur)[:4]
@@ -647,6 +704,7 @@ class FixedTimeController:
         self._held_ww = [0.0, 0.0, 0.0, 0.0]
         self._held_valid = False
         self._fresh = False
+        self.set_sample_period(0.0)
         self.tau = (0.0, 0.0)
         self._diag_row = [0.0] * 14
         self.barrier_status = 0

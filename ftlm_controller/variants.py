@@ -41,6 +41,7 @@ import numpy as np
 from .fixed_time import FixedTimeController
 from .gains import FixedTimeGains, PSFGains
 from .psf import PSFController
+from .sampled import ComputationDelay, SampledData
 
 __all__ = ["AS_WRITTEN", "COMPOSITE", "VARIANTS", "CompositeOutputController", "make_fixed_time", "make_psf"]
 
@@ -63,20 +64,24 @@ class CompositeOutputController:
     uses_deflection = True
 
     def __init__(self, gains: FixedTimeGains | None = None, beta=(0.0, 0.0), gamma=(0.0, 0.0),
-                 law=None) -> None:
-        self.law = law if law is not None else FixedTimeController(gains)
+                 law=None, sampling: SampledData | None = None) -> None:
+        self.law = law if law is not None else FixedTimeController(gains, sampling)
         self.beta = np.array([float(beta[0]), float(beta[1])])
         self.gamma = np.array([float(gamma[0]), float(gamma[1])])
         if not np.all(np.isfinite(self.beta)) or not np.all(np.isfinite(self.gamma)):
             raise ValueError(f"composite output: beta = {beta!r}, gamma = {gamma!r} must be finite")
         self._rate = self.beta + self.gamma
 
-    def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d, alpha=(0.0, 0.0), dalpha=(0.0, 0.0)):
-        """Torque [N.m] of the law at y, y' (see module doc); pure like the law's compute."""
+    def fed_output(self, theta, dtheta, alpha, dalpha):
+        """(y, y') fed to the law as its (theta, theta'): y = theta + beta alpha, y' = theta' + (beta + gamma) alpha'."""
         alpha = np.asarray(alpha, dtype=float)
         dalpha = np.asarray(dalpha, dtype=float)
-        y = np.asarray(theta, dtype=float) + self.beta * alpha
-        dy = np.asarray(dtheta, dtype=float) + self._rate * dalpha
+        return (np.asarray(theta, dtype=float) + self.beta * alpha,
+                np.asarray(dtheta, dtype=float) + self._rate * dalpha)
+
+    def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d, alpha=(0.0, 0.0), dalpha=(0.0, 0.0)):
+        """Torque [N.m] of the law at y, y' (see module doc); pure like the law's compute."""
+        y, dy = self.fed_output(theta, dtheta, alpha, dalpha)
         return self.law.compute(y, dy, theta_d, dtheta_d, ddtheta_d)
 
     def advance(self, dt: float) -> None:
@@ -102,13 +107,19 @@ class CompositeOutputController:
 
 
 def make_fixed_time(gains: FixedTimeGains | None = None, variant: int = AS_WRITTEN,
-                    beta=(0.0, 0.0), gamma=(0.0, 0.0)):
-    """The controller object of a ``variant`` (0 as written, 1 composite output)."""
+                    beta=(0.0, 0.0), gamma=(0.0, 0.0), sampling: SampledData | None = None):
+    """The controller object of a ``variant`` (0 as written, 1 composite output), sampled as
+    ``sampling`` says (ftlm_controller.sampled; None: explicit, no delay, the law as written at
+    the sample); with ``computation_delay`` 1 wrapped in a ComputationDelay."""
     if variant == AS_WRITTEN:
-        return FixedTimeController(gains)
-    if variant == COMPOSITE:
-        return CompositeOutputController(gains, beta, gamma)
-    raise ValueError(f"variant = {variant!r}: must be 0 (as written) or 1 (composite output)")
+        law = FixedTimeController(gains, sampling)
+    elif variant == COMPOSITE:
+        law = CompositeOutputController(gains, beta, gamma, sampling=sampling)
+    else:
+        raise ValueError(f"variant = {variant!r}: must be 0 (as written) or 1 (composite output)")
+    if sampling is not None and sampling.computation_delay:
+        return ComputationDelay(law, sampling)
+    return law
 
 
 def make_psf(gains: PSFGains | None = None, variant: int = AS_WRITTEN, beta=(0.0, 0.0), gamma=(0.0, 0.0)):
