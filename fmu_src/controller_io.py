@@ -10,6 +10,7 @@ nothing of pythonfmu.
 import dataclasses
 
 from ftlm_controller.gains import FixedTimeGains, PSFGains
+from ftlm_controller.sampled import SampledData
 from ftlm_controller.variants import AS_WRITTEN
 
 MEASUREMENTS = (
@@ -35,6 +36,14 @@ TORQUE_ROWS = (
     ("tau1", "output", "N.m", "commanded joint 1 torque, held over the next step", 0.0, "Real"),
     ("tau2", "output", "N.m", "commanded joint 2 torque, held over the next step", 0.0, "Real"),
 )
+# the fixed-time controller's torque: what it depends on changes with computation_delay, the
+# declared dependency (on every input) is the conservative one, true for both settings
+FIXED_TIME_TORQUE_ROWS = tuple(
+    (name, "output", "N.m",
+     f"commanded joint {j} torque, held over the next step (computation_delay = 1: computed at the "
+     "previous communication point, so it does not depend on the inputs of this one; 0: from the "
+     "inputs of this one; the declared dependency on every input holds for both)", 0.0, "Real")
+    for j, name in ((1, "tau1"), (2, "tau2")))
 
 # ---------------------------------------------------------------- fixed-time law
 # gain name without joint suffix -> (unit, description); units as in ftlm_controller.gains
@@ -77,6 +86,42 @@ BARRIER_STATUS_ROW = ("barrier_status", "output", "1",
                       "0: |f1| < k_b on both joints; 1: barrier violated (barrier_guard = 1: at the last sample; "
                       "barrier_guard = 0: the controller has stopped for good, torque 0)", 0, "Integer")
 
+# how the law is sampled (ftlm_controller.sampled.SampledData): field -> (unit, description)
+SAMPLED_DATA = {
+    "discretisation": ("1", "0 = explicit (the law as written at the sample), 1 = implicit (the f2 terms of "
+                            "eq. 22 at the one-sample prediction of f2 through the nominal hub model)"),
+    "computation_delay": ("1", "1 = the torque is computed at t_k from the inputs at t_k (state predicted to "
+                               "t_k+1 with the nominal hub model) and output from t_k+1 on, 0 before the first "
+                               "step; 0 = output at t_k from the inputs at t_k (direct feedthrough)"),
+    "nominal_inertia": ("kg.m2", "hub inertia of the nominal hub model"),
+    "nominal_damping": ("N.m.s/rad", "viscous damping of the nominal hub model"),
+    "nominal_deadzone_right": ("N.m", "right deadzone break point of the nominal hub model"),
+    "nominal_deadzone_left": ("N.m", "left deadzone break point of the nominal hub model"),
+    "nominal_deadzone_slope": ("1", "deadzone slope of the nominal hub model"),
+}
+
+
+def sampled_data_rows() -> tuple:
+    """One parameter per field of SampledData; defaults: implicit with the delay compensated."""
+    rows = []
+    for field in dataclasses.fields(SampledData):
+        if field.name == "computation_delay":
+            unit, text = SAMPLED_DATA[field.name]
+            rows.append((field.name, "parameter", unit, text, field.default, "Integer"))
+            continue
+        base, joint = field.name.rsplit("_", 1)
+        unit, text = SAMPLED_DATA[base]
+        if base == "discretisation":
+            rows.append((field.name, "parameter", unit, f"joint {joint}: {text}", field.default, "Integer"))
+        else:
+            rows.append((field.name, "parameter", unit,
+                         f"{text}, joint {joint} (used by discretisation 1 and computation_delay 1)",
+                         field.default, "Real"))
+    return tuple(rows)
+
+
+SAMPLED_DATA_NAMES = tuple(field.name for field in dataclasses.fields(SampledData))
+
 # composition parameters of ftlm_controller.variants (not gains of the law itself)
 VARIANT_ROWS = (
     ("variant", "parameter", "1",
@@ -109,9 +154,9 @@ def fixed_time_gain_rows() -> tuple:
 
 def fixed_time_rows() -> tuple:
     """The FixedTimeController interface, in value-reference order."""
-    return (*INPUT_ROWS, *TORQUE_ROWS,
+    return (*INPUT_ROWS, *FIXED_TIME_TORQUE_ROWS,
             *((name, "output", unit, text, 0.0, "Real") for name, unit, text, _, _ in FIXED_TIME_DIAGNOSTICS),
-            BARRIER_STATUS_ROW, *fixed_time_gain_rows(), *VARIANT_ROWS)
+            BARRIER_STATUS_ROW, *fixed_time_gain_rows(), *VARIANT_ROWS, *sampled_data_rows())
 
 
 # ---------------------------------------------------------------- PSF baseline

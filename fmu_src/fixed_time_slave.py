@@ -12,6 +12,14 @@ host that ignores the refusal still sees the stop in the log and in the outputs
 instead of a silent zero torque; mode 1 logs a warning once and continues with a
 saturated barrier (``barrier_status`` = 1 while outside).
 
+Sampling (``discretisation_i``, ``computation_delay``, the nominal hub model;
+ftlm_controller.sampled): with ``computation_delay`` = 1 (the default) the torque
+output over [t_k, t_k+1] was computed in the doStep from t_k-1 (0 before the first
+doStep), from the inputs at t_k-1 predicted one step ahead: the output at t_k does
+not depend on the inputs at t_k, so Gauss-Seidel and Jacobi masters give the same
+floats. The modelDescription (static) declares the torque dependent on every input,
+which is true for both settings. With 0 the torque at t_k follows the inputs at t_k.
+
 Variant (``variant``, ftlm_controller.variants): 0 (default) is the law as
 written, fed the hub angles; 1 feeds the same law the composite output
 y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' (parameters
@@ -19,14 +27,16 @@ y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' (parameters
 """
 from operator import itemgetter
 
-from controller_io import FIXED_TIME_DIAGNOSTICS, fixed_time_rows, input_slots, read_inputs
+from controller_io import FIXED_TIME_DIAGNOSTICS, SAMPLED_DATA_NAMES, fixed_time_rows, input_slots, read_inputs
 from adapter_core import AdapterSlave, Variable
 
 from ftlm_controller.fixed_time import BarrierViolation, FixedTimeController as _Law
 from ftlm_controller.gains import FixedTimeGains
+from ftlm_controller.sampled import SampledData
 from ftlm_controller.variants import make_fixed_time
 
 _VARIANT_NAMES = ("variant", "beta_1", "beta_2", "gamma_1", "gamma_2")
+_NOT_GAINS = _VARIANT_NAMES + SAMPLED_DATA_NAMES
 
 
 class FixedTimeController(AdapterSlave):
@@ -37,14 +47,17 @@ class FixedTimeController(AdapterSlave):
         "function, virtual control (eq. 14), torque (eq. 22, sign corrected), RBF networks for the "
         "unknown dynamics and the deadzone adapted by eqs. 32-33."
     )
-    feedthrough = True  # the torque at t follows the measurements at t
+    feedthrough = True  # computation_delay 0: the torque at t follows the measurements at t
+    # (with 1 compute_outputs writes the torque computed at the last step: recomputing it lazily is harmless)
     interface = tuple(Variable(*row) for row in fixed_time_rows())   # controller_io: shared with the native FMU
 
     def configure(self, parameters):
-        gains = {k: v for k, v in parameters.items() if k not in _VARIANT_NAMES}
+        gains = {k: v for k, v in parameters.items() if k not in _NOT_GAINS}
+        sampling = SampledData.from_dict({k: parameters[k] for k in SAMPLED_DATA_NAMES})
         self.law = make_fixed_time(FixedTimeGains.from_dict(gains), int(parameters["variant"]),
                                    (parameters["beta_1"], parameters["beta_2"]),
-                                   (parameters["gamma_1"], parameters["gamma_2"]))
+                                   (parameters["gamma_1"], parameters["gamma_2"]), sampling)
+        self.delayed = bool(sampling.computation_delay)
         self.slots = input_slots(self)
         self.deflection_slots = ((self.index["alpha1"], self.index["alpha2"]),
                                  (self.index["dalpha1"], self.index["dalpha2"]))
@@ -58,7 +71,7 @@ class FixedTimeController(AdapterSlave):
         if fields != [(f, j) for f in _Law.DIAGNOSTIC_FIELDS for j in (0, 1)]:
             raise ValueError("fixed-time slave: diagnostic outputs do not follow the law's DIAGNOSTIC_FIELDS")
         self.uses_deflection = bool(getattr(self.law, "uses_deflection", False))
-        self.compute_flat = None if self.uses_deflection else self.law.compute_flat
+        self.compute_flat = None if self.uses_deflection or self.delayed else self.law.compute_flat
         self.read_flat = itemgetter(*(slot for pair in self.slots for slot in pair))
         self.diagnostic_values = self.law.diagnostic_values
         refs = [self.index[name] for name, *_ in FIXED_TIME_DIAGNOSTICS]
@@ -80,16 +93,9 @@ class FixedTimeController(AdapterSlave):
             if self.compute_flat is not None:
                 tau = self.compute_flat(*self.read_flat(store))
             else:
-                inputs = read_inputs(store, self.slots)
-                (a1, a2), (d1, d2) = self.deflection_slots
-                tau = law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
+                tau = self._compute()   # with the delay: the torque computed at the last step
         except BarrierViolation as violation:
-            # A real controller stops driving the arm: zero torque, fault latched. The
-            # refused step logs it at Error (adapter_core), with the time.
-            self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque 0, "
-                            "every later step refused)")
-            self._write_diagnostics()   # f1 at the violation
-            self.compute_outputs()
+            self._stop(violation)
             return
         t1, t2 = self.tau_slots
         store[t1] = float(tau[0])
@@ -100,6 +106,20 @@ class FixedTimeController(AdapterSlave):
             self.warned = True
             self.log_warning(f"{law.barrier_message} (barrier_guard = 1: continuing with a saturated barrier)")
         self._write_diagnostics()
+
+    def _compute(self):
+        store = self.values
+        inputs = read_inputs(store, self.slots)
+        (a1, a2), (d1, d2) = self.deflection_slots
+        return self.law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
+
+    def _stop(self, violation):
+        # A real controller stops driving the arm: zero torque, fault latched. The
+        # refused step logs it at Error (adapter_core), with the time.
+        self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque 0, "
+                        "every later step refused)")
+        self._write_diagnostics()   # f1 at the violation
+        self.compute_outputs()
 
     def _write_diagnostics(self):
         store = self.values
@@ -123,6 +143,16 @@ class FixedTimeController(AdapterSlave):
     def advance(self, time, step_size):
         if self.stopped:   # the violation was found computing this step's torque
             return self.refused_step(time)
+        if self.delayed:
+            # the inputs at t_k, predicted to t_k+1: the torque output from t_k+1 on
+            self._compute()
+            try:
+                self.law.advance(step_size)
+            except BarrierViolation as violation:
+                self._stop(violation)
+                return self.refused_step(time)
+            self.compute_outputs()
+            return None
         self.law.advance(step_size)
         return None
 

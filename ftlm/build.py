@@ -61,7 +61,7 @@ def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> d
             specs.update(systems.NATIVE_SYSTEMS if version == 2 else systems.FMI3_NATIVE_SYSTEMS)
         ssps[version] = {
             spec.name: build_ssp(spec, out_dir / FMU_FOLDERS[version], out_dir / f"{spec.name}.ssp",
-                                 parameter_sets.PARAMETER_SETS, parameter_sets.DESCRIPTIONS)
+                                 parameter_sets.SSP_PARAMETER_SETS, parameter_sets.DESCRIPTIONS)
             for spec in specs.values()}
         products.update(ssps[version])
     if cross_check:

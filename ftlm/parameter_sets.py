@@ -56,7 +56,9 @@ The tuned sets' ``variant``, ``beta_i`` and ``gamma_i`` are also PSFController p
 
 from __future__ import annotations
 
-__all__ = ["PARAMETER_SETS", "PAPER_SIMULATION", "PAPER_EXPERIMENT", "DESCRIPTIONS", "plant_parameters",
+from ftlm_controller.sampled import SampledData
+
+__all__ = ["PARAMETER_SETS", "SSP_PARAMETER_SETS", "SAMPLING_OF_SET", "PAPER_SIMULATION", "PAPER_EXPERIMENT", "DESCRIPTIONS", "plant_parameters",
            "matching_shaper"]
 
 
@@ -256,6 +258,22 @@ PARAMETER_SETS: dict[str, dict[str, float]] = {
     "robust-simulation": ROBUST_SIMULATION,
     "robust-shaped": ROBUST_SHAPED,
 }
+
+# How each set samples the fixed-time law (ftlm_controller.sampled; the controller FMUs' start
+# values are implicit with the computation delay compensated). Decided per set:
+# * paper-simulation, paper-experiment, virtual-rig, shaped, virtual-rig-shaped, paper-decoupled,
+#   paper-decoupled-shaped: they state the paper's law, which is the law as written evaluated at
+#   the sample (explicit, torque from the inputs of the same instant);
+# * tuned-simulation, tuned-virtual-rig, robust-simulation, robust-shaped: their gains were tuned
+#   with that same explicit, direct-feedthrough law (ftlm/robust_tuning.py), so they keep it.
+# So every set selects explicit + no delay, named in full for the reason of _AS_WRITTEN. The
+# names go into the SSPs' .ssv files (SSP_PARAMETER_SETS) and not into PARAMETER_SETS, whose
+# in-process readers (ftlm/rig_study.py's make_controllers passes every controller name it does
+# not know to FixedTimeGains) build the law without a sampling, which is the same law as written.
+_SAMPLED_AS_WRITTEN = {f"controller.{name}": value for name, value in SampledData.as_written().as_dict().items()}
+SAMPLING_OF_SET = {name: _SAMPLED_AS_WRITTEN for name in PARAMETER_SETS}
+SSP_PARAMETER_SETS: dict[str, dict[str, float]] = {
+    name: {**values, **SAMPLING_OF_SET[name]} for name, values in PARAMETER_SETS.items()}
 
 # tuned set -> the paper's set it was tuned from (its plant, its PSF gains; the controller differs)
 TUNED_FROM = {"tuned-simulation": "paper-simulation", "tuned-virtual-rig": "virtual-rig"}

@@ -11,9 +11,13 @@ from fmu_tools import OpenedFMU
 from ftlm_controller import FixedTimeController, PSFController
 from ftlm_controller.gains import FixedTimeGains, PSFGains
 from ftlm_controller.reference import ReferenceGenerator, ReferenceParams
+from ftlm_controller.sampled import SampledData
 from ftlm_controller.variants import make_fixed_time, make_psf
 
 DT = 1e-3
+# the law as written at the sample (explicit, no computation delay): what these tests compare with
+# FixedTimeController(); the FMU's defaults (implicit, delayed) are tests/test_fmu_sampled.py's
+AS_WRITTEN = SampledData.as_written().as_dict()
 MEASUREMENTS = ["theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2"]
 REFERENCES = ["theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref"]
 FT_DIAGNOSTICS = [f"{name}_{j}" for name in ("f1", "f2", "lambda1", "dlambda1", "barrier", "nn_dynamics",
@@ -95,7 +99,7 @@ def test_same_floats_as_the_package(built_fmu, model, law, outputs):
     inputs = _inputs(400)
     fmu = OpenedFMU(built_fmu(model))
     try:
-        fmu.initialize()
+        fmu.initialize(AS_WRITTEN if model == "FixedTimeController" else None)
         through_fmi = _run_fmu(fmu, inputs, outputs)
     finally:
         fmu.close()
@@ -124,7 +128,8 @@ def test_composite_output_variant_reaches_the_law(built_fmu, model, make):
     fmu = OpenedFMU(built_fmu(model))
     try:
         fmu.initialize({"variant": 1, "beta_1": beta[0], "beta_2": beta[1],
-                        "gamma_1": gamma[0], "gamma_2": gamma[1]})
+                        "gamma_1": gamma[0], "gamma_2": gamma[1],
+                        **(AS_WRITTEN if model == "FixedTimeController" else {})})
         through_fmi = _run_fmu(fmu, inputs, ["tau1", "tau2"])
     finally:
         fmu.close()
@@ -138,7 +143,7 @@ def test_sample_time_is_the_communication_step(built_fmu):
     inputs = _inputs(300, seed=8)
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize()
+        fmu.initialize(AS_WRITTEN)
         through_fmi = _run_fmu(fmu, inputs, ["tau1", "tau2"], step=4e-3)
     finally:
         fmu.close()
@@ -153,7 +158,7 @@ def test_outputs_follow_the_inputs_of_the_communication_point(built_fmu):
     refs_in = [n for n in MEASUREMENTS + REFERENCES]
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize()
+        fmu.initialize(AS_WRITTEN)
         first = _run_fmu(fmu, inputs[:1], ["tau1", "tau2"])[-1]
         for name, value in zip(refs_in, inputs[1]):
             fmu.set(name, value)
@@ -170,7 +175,7 @@ def test_section_5_2_gains_reach_the_law(built_fmu):
     inputs = _inputs(200, seed=2)
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize({k: v for k, v in gains.as_dict().items()})
+        fmu.initialize({**gains.as_dict(), **AS_WRITTEN})
         through_fmi = _run_fmu(fmu, inputs, ["tau1", "tau2"])
     finally:
         fmu.close()
@@ -199,7 +204,7 @@ def test_fixed_time_state_round_trip_includes_the_weights(built_fmu):
     outputs = ["tau1", "tau2", "weight_norm_1", "weight_tau_norm_2"]
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize()
+        fmu.initialize(AS_WRITTEN)
         _run_fmu(fmu, inputs[:200], outputs)
         state = fmu.slave.getFMUstate()
         first = _run_fmu(fmu, inputs[200:], outputs, start=200)
@@ -216,7 +221,7 @@ def test_diagnostics_are_finite_and_consistent(built_fmu):
     inputs = _inputs(50)
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize()
+        fmu.initialize(AS_WRITTEN)
         values = _run_fmu(fmu, inputs, FT_DIAGNOSTICS + ["tau1"])
     finally:
         fmu.close()
@@ -226,7 +231,7 @@ def test_diagnostics_are_finite_and_consistent(built_fmu):
 
 
 def _violating(fmu, guard):
-    fmu.initialize({"barrier_guard": guard, "k_b_1": 0.1})
+    fmu.initialize({"barrier_guard": guard, "k_b_1": 0.1, **AS_WRITTEN})
     refs_in = [fmu.vr[n] for n in MEASUREMENTS + REFERENCES]
     row = [0.3] + [0.0] * 13  # |f1_1| = 0.3 rad > k_b_1 = 0.1 rad
     fmu.slave.setReal(refs_in, row)
@@ -265,7 +270,7 @@ def test_barrier_guard_stop_is_latched_for_a_host_that_ignores_discard(built_fmu
         assert all("controller stopped at t = 0.0" in text and "refused" in text for text in errors[1:])
         # fmi2Reset starts it again
         fmu.slave.reset()
-        fmu.initialize({"k_b_1": 0.1})
+        fmu.initialize({"k_b_1": 0.1, **AS_WRITTEN})
         fmu.slave.setReal(refs_in, inside)
         assert fmu.get("tau1")[0] != 0.0 and fmu.slave.getInteger([fmu.vr["barrier_status"]]) == [0]
         fmu.slave.doStep(0.0, DT)
@@ -276,7 +281,7 @@ def test_barrier_guard_stop_is_latched_for_a_host_that_ignores_discard(built_fmu
 def test_restoring_a_state_before_the_stop_undoes_it(built_fmu):
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
-        fmu.initialize({"k_b_1": 0.1})
+        fmu.initialize({"k_b_1": 0.1, **AS_WRITTEN})
         refs_in = [fmu.vr[n] for n in MEASUREMENTS + REFERENCES]
         fmu.slave.setReal(refs_in, [0.05] + [0.0] * 13)
         before = fmu.slave.getFMUstate()

@@ -15,6 +15,7 @@ from fmpy.util import read_csv
 from fmu_tools import OpenedFMU, assert_parameter_refused
 from ftlm_controller import PSFController, PSFGains
 from ftlm_controller.gains import FixedTimeGains
+from ftlm_controller.sampled import SampledData
 from ftlm_controller.variants import make_fixed_time
 from test_interop_support import product  # noqa: F401
 
@@ -25,6 +26,10 @@ FT_DIAGNOSTICS = [f"{name}_{j}" for name in ("f1", "f2", "lambda1", "dlambda1", 
                                              "nn_deadzone", "weight_norm", "weight_tau_norm") for j in (1, 2)]
 FT_OUTPUTS = ["tau1", "tau2"] + FT_DIAGNOSTICS
 VARIANT_NAMES = ("variant", "beta_1", "beta_2", "gamma_1", "gamma_2")
+SAMPLED_NAMES = tuple(SampledData().as_dict())
+IMPLICIT_DELAYED = SampledData().as_dict()                     # the FMUs' defaults
+IMPLICIT_DIRECT = SampledData(computation_delay=0).as_dict()
+EXPLICIT_DELAYED = SampledData(discretisation_1=0, discretisation_2=0).as_dict()
 PAIRS = {"fixed_time": ("FixedTimeController", "FixedTimeControllerNative"),
          "psf": ("PSFController", "PSFControllerNative")}
 STOP_TIME = 20.0
@@ -128,16 +133,18 @@ def _replay_native(path, inputs, start_values, outputs):
 def _replay_fixed_time_law(inputs, start_values):
     """ftlm_controller driven as fmu_src/fixed_time_slave.py drives it."""
     values = dict(start_values)
-    gains = FixedTimeGains.from_dict({k: v for k, v in values.items() if k not in VARIANT_NAMES})
+    gains = FixedTimeGains.from_dict({k: v for k, v in values.items()
+                                      if k not in VARIANT_NAMES and k not in SAMPLED_NAMES})
+    sampling = SampledData.from_dict({k: v for k, v in values.items() if k in SAMPLED_NAMES})
     law = make_fixed_time(gains, int(values.get("variant", 0)),
                           (values.get("beta_1", 0.0), values.get("beta_2", 0.0)),
-                          (values.get("gamma_1", 0.0), values.get("gamma_2", 0.0)))
-    composite = getattr(law, "uses_deflection", False)
+                          (values.get("gamma_1", 0.0), values.get("gamma_2", 0.0)), sampling)
+    full_api = getattr(law, "uses_deflection", False) or sampling.computation_delay
     rows, status = [], []
     for row in inputs:
         th, dth, al, dal = row[0:2], row[2:4], row[4:6], row[6:8]
         thd, dthd, ddthd = row[8:10], row[10:12], row[12:14]
-        if composite:
+        if full_api:   # the deflections, or the delay (no compute_flat)
             tau = law.compute(th, dth, thd, dthd, ddthd, al, dal)
         else:
             tau = law.compute_flat(th[0], th[1], dth[0], dth[1], thd[0], thd[1], dthd[0], dthd[1],
@@ -155,10 +162,11 @@ def _recorded_inputs(csv_path):
 
 def _set_values(parameter_set):
     """The fixed-time controller's values in a shipped parameter set (which also holds PSF gains)."""
-    from ftlm.parameter_sets import PARAMETER_SETS
+    from ftlm.parameter_sets import SSP_PARAMETER_SETS
 
-    names = set(FixedTimeGains().as_dict()) | set(VARIANT_NAMES)
-    values = {k.split(".", 1)[1]: v for k, v in PARAMETER_SETS[parameter_set].items() if k.startswith("controller.")}
+    names = set(FixedTimeGains().as_dict()) | set(VARIANT_NAMES) | set(SAMPLED_NAMES)
+    values = {k.split(".", 1)[1]: v for k, v in SSP_PARAMETER_SETS[parameter_set].items()
+              if k.startswith("controller.")}
     return {k: v for k, v in values.items() if k in names}
 
 
@@ -167,6 +175,14 @@ def _set_values(parameter_set):
     ("tuned-simulation", {}),                       # variant 1, the composite output
     ("paper-simulation", {"xi_2": 3.0, "xi_tau_1": 2.5}),   # four distinct basis layers
     ("paper-simulation", {"barrier_guard": 1, "k_b_1": 0.02, "k_b_2": 0.005}),   # saturated barrier
+    ("paper-simulation", IMPLICIT_DELAYED),         # the FMUs' defaults: implicit, computation delay
+    ("paper-simulation", IMPLICIT_DIRECT),          # implicit, direct feedthrough
+    ("paper-simulation", EXPLICIT_DELAYED),         # the law as written with the delay compensated
+    ("tuned-simulation", IMPLICIT_DELAYED),         # composite output, implicit, delay
+    ("paper-simulation", {**IMPLICIT_DELAYED, "barrier_guard": 1, "k_b_1": 0.02, "k_b_2": 0.005}),
+    ("paper-simulation", {**IMPLICIT_DIRECT, "nominal_inertia_2": 0.002, "nominal_damping_1": 2.8,
+                          "nominal_deadzone_right_2": 0.5, "nominal_deadzone_left_1": -0.7,
+                          "nominal_deadzone_slope_1": 1.2}),   # the nominal model's parameters reach C
 ])
 def test_native_fixed_time_reproduces_the_package_on_recorded_inputs(product, closed_loops, parameter_set, extra):
     """Every output (torque, 18 diagnostics, barrier_status) equal to the last bit, at every step

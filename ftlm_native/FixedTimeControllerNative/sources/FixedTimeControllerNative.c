@@ -44,6 +44,13 @@ typedef struct {
     double diag[14];                    /* FixedTimeController._diag_row */
     int barrier_status, warned;
     char step_problem[480];             /* barrier_guard = 0 tripped at the last compute */
+    /* sampled.py: SampledData and FixedTimeController's implicit solve, ComputationDelay */
+    int implicit[2];                    /* discretisation_i = 1 */
+    double nJ[2], nB[2], nright[2], nleft[2], nslope[2];   /* nominal hub model */
+    double band21[2];                   /* K21 / sqrt(vartheta2) / sqrt(2) */
+    double h, hub_beta[2], hub_keep[2]; /* set_sample_period: b/(1 + b B), 1/(1 + b B), b = h/J */
+    int delayed;                        /* computation_delay = 1 */
+    double applied[2];                  /* ComputationDelay: the torque applied over this step */
 } ModelState;
 
 #include "fmi_slave.h"
@@ -87,6 +94,41 @@ static const char *model_configure(Instance *inst) {
                  (int)P(barrier_guard));
         return inst->message;
     }
+    /* SampledData.__post_init__ */
+    {
+        static const int choice[] = {VR_discretisation_1, VR_discretisation_2, VR_computation_delay};
+        static const int positive_n[] = {VR_nominal_inertia_1, VR_nominal_inertia_2, VR_nominal_deadzone_slope_1,
+                                         VR_nominal_deadzone_slope_2};
+        static const int nonneg_n[] = {VR_nominal_damping_1, VR_nominal_damping_2, VR_nominal_deadzone_right_1,
+                                       VR_nominal_deadzone_right_2};
+        for (i = 0; i < 3; i++) {
+            if (inst->values[choice[i]] != 0.0 && inst->values[choice[i]] != 1.0) {
+                snprintf(inst->message, sizeof inst->message, "%s = %d: must be %s", VARIABLES[choice[i]].name,
+                         (int)inst->values[choice[i]], choice[i] == VR_computation_delay
+                         ? "0 (torque from the inputs of the same instant) or 1 (one-sample delay)"
+                         : "0 (explicit) or 1 (implicit)");
+                return inst->message;
+            }
+        }
+        for (i = 0; i < 4; i++) {
+            if (!(inst->values[positive_n[i]] > 0.0)) {
+                snprintf(inst->message, sizeof inst->message, "%s = %.17g: must be > 0",
+                         VARIABLES[positive_n[i]].name, inst->values[positive_n[i]]);
+                return inst->message;
+            }
+            if (!(inst->values[nonneg_n[i]] >= 0.0)) {
+                snprintf(inst->message, sizeof inst->message, "%s = %.17g: must be >= 0",
+                         VARIABLES[nonneg_n[i]].name, inst->values[nonneg_n[i]]);
+                return inst->message;
+            }
+        }
+        if (!(P(nominal_deadzone_left_1) <= 0.0) || !(P(nominal_deadzone_left_2) <= 0.0)) {
+            vr = P(nominal_deadzone_left_1) <= 0.0 ? VR_nominal_deadzone_left_2 : VR_nominal_deadzone_left_1;
+            snprintf(inst->message, sizeof inst->message, "%s = %.17g: must be <= 0", VARIABLES[vr].name,
+                     inst->values[vr]);
+            return inst->message;
+        }
+    }
     if (P(variant) != 0.0 && P(variant) != 1.0) {
         snprintf(inst->message, sizeof inst->message,
                  "variant = %d: must be 0 (as written) or 1 (composite output)", (int)P(variant));
@@ -115,6 +157,20 @@ static const char *model_configure(Instance *inst) {
             m->c22[j] = 0.25 * K22[j];
         }
     }
+    m->implicit[0] = P(discretisation_1) != 0.0;
+    m->implicit[1] = P(discretisation_2) != 0.0;
+    m->delayed = P(computation_delay) != 0.0;
+    m->nJ[0] = P(nominal_inertia_1); m->nJ[1] = P(nominal_inertia_2);
+    m->nB[0] = P(nominal_damping_1); m->nB[1] = P(nominal_damping_2);
+    m->nright[0] = P(nominal_deadzone_right_1); m->nright[1] = P(nominal_deadzone_right_2);
+    m->nleft[0] = P(nominal_deadzone_left_1); m->nleft[1] = P(nominal_deadzone_left_2);
+    m->nslope[0] = P(nominal_deadzone_slope_1); m->nslope[1] = P(nominal_deadzone_slope_2);
+    for (j = 0; j < 2; j++) {
+        m->band21[j] = m->K21[j] / m->sv2[j] / sqrt(2.0);
+        m->hub_beta[j] = 0.0;
+        m->hub_keep[j] = 1.0;
+    }
+    m->h = 0.0;
     m->gamma[0] = P(Gamma_1); m->gamma[1] = P(Gamma_2); m->gamma[2] = P(Gamma_tau_1); m->gamma[3] = P(Gamma_tau_2);
     m->sigma[0] = P(sigma_1); m->sigma[1] = P(sigma_2); m->sigma[2] = P(sigma_tau_1); m->sigma[3] = P(sigma_tau_2);
     m->saturate = P(barrier_guard) == 1.0;
@@ -226,6 +282,62 @@ static void append(char *buf, size_t size, const char *fmt, ...) {
     va_end(ap);
 }
 
+/* fixed_time._cubic_root: the root r >= 0 of c r^3 + a r = q (cancellation-free Cardano); the one
+   root finder of the implicit torque (sampled.cubic_root): swap both together */
+static double cubic_root(double c, double a, double q) {
+    double p, qq, s, A, B;
+    if (q <= 0.0) return 0.0;
+    if (c == 0.0) return q / a;
+    p = a / c;
+    qq = q / c;
+    if (p > 1e100) return q / a;
+    s = sqrt(0.25 * qq * qq + p * p * p / 27.0);
+    A = cbrt(0.5 * qq + s);
+    B = p / (3.0 * A);
+    return qq / (A * A + A * B + B * B);
+}
+
+/* FixedTimeController._torque_of: eq. 22 (sign corrected) at f2 = x */
+static double torque_of(const ModelState *m, int i, double x, double G, double n_dyn, double n_dz) {
+    double s21;
+    if (x * x >= m->v2[i]) s21 = x > 0 ? m->c21[i] : -m->c21[i];   /* K21 sgn / sqrt(2) */
+    else s21 = m->K21[i] * (x / m->sv2[i]) / sqrt(2.0);
+    return -G * x + n_dyn + n_dz - s21 - m->c22[i] * x * x * x;
+}
+
+/* sampled.solve_implicit_f2: the root x of x = alpha + gamma DZ(T(x)) on joint i */
+static double solve_implicit_f2(const ModelState *m, int i, double alpha, double gamma, double G, double n_dyn,
+                                double n_dz) {
+    const double sv2 = m->sv2[i], c21 = m->c21[i];
+    const double tau = torque_of(m, i, alpha, G, n_dyn, n_dz);
+    double brk, k, q, lin, cub, edge, r;
+    if (tau > m->nright[i]) brk = m->nright[i];
+    else if (tau < m->nleft[i]) brk = m->nleft[i];
+    else return alpha;
+    k = gamma * m->nslope[i];
+    q = alpha + k * ((n_dyn + n_dz) - brk);
+    lin = 1.0 + k * G;
+    cub = k * m->c22[i];
+    edge = lin * sv2 + k * c21 + cub * (sv2 * sv2 * sv2);
+    if (q >= edge) return cubic_root(cub, lin, q - k * c21);
+    if (q <= -edge) return -cubic_root(cub, lin, -q - k * c21);
+    r = cubic_root(cub, lin + k * m->band21[i], fabs(q));
+    return q >= 0.0 ? r : -r;
+}
+
+/* FixedTimeController.set_sample_period */
+static void set_sample_period(ModelState *m, double h) {
+    int j;
+    if (h == m->h) return;
+    for (j = 0; j < 2; j++) {
+        const double b = h / m->nJ[j];
+        const double keep = 1.0 / (1.0 + b * m->nB[j]);
+        m->hub_beta[j] = b * keep;
+        m->hub_keep[j] = keep;
+    }
+    m->h = h;
+}
+
 /* FixedTimeController.compute_flat (eqs. 12-15, 22 sign corrected, Remarks 2 and 3).
    Returns 0, 1 when barrier_guard = 0 and the barrier is violated (message in
    m->step_problem), or -1 on a non-finite input sum or torque (message in inst->message). */
@@ -233,6 +345,7 @@ static int law_compute(Instance *inst, const double th[2], const double dth[2], 
                        const double dthd[2], const double ddthd[2], double tau_out[2]) {
     ModelState *m = &inst->m;
     double f1[2], f2[2], lam[2] = {0.0, 0.0}, dlam[2] = {0.0, 0.0}, L1[2] = {0.0, 0.0}, gain[2] = {0.0, 0.0};
+    double slope[2] = {0.0, 0.0};
     double v[10], vv[10], nn[4], tau[2];
     int status = 0, i, k;
     char *message = m->step_problem;
@@ -282,7 +395,8 @@ static int law_compute(Instance *inst, const double th[2], const double dth[2], 
         else dbt = (nK11 * (dg * sqrt_L1 + aec / (2.0 * h * D)) - K12 * (dg * Lsq + 2.0 * L * e2 / D));
         L1[i] = L;
         lam[i] = bt + dthd[i] - mu_h * e;               /* eq. 14 */
-        dlam[i] = (dbt - mu_h) * (dth[i] - dthd[i]) + ddthd[i];   /* lambda1' */
+        slope[i] = dbt - mu_h;                           /* d lambda1 / d f1 */
+        dlam[i] = slope[i] * (dth[i] - dthd[i]) + ddthd[i];   /* lambda1' */
         gain[i] = 0.5 / (kb2 - e2) + 1.0;
     }
     m->barrier_status = status;
@@ -310,8 +424,15 @@ static int law_compute(Instance *inst, const double th[2], const double dth[2], 
     }
     for (k = 0; k < 4; k++) m->held_nn[k] = nn[k];
     for (i = 0; i < 2; i++) {
-        const double x = f2[i];
+        double x = f2[i];
         double s21;
+        if (m->implicit[i] && m->h > 0.0) {
+            /* the f2 terms at the f2 this torque produces one sample later (sampled.py) */
+            const double h = m->h, l = slope[i] < 0.0 ? slope[i] : 0.0;
+            const double outer = 1.0 - h * l;
+            const double alpha = outer * (dth[i] * m->hub_keep[i]) - lam[i] + h * l * dthd[i] - h * ddthd[i];
+            x = solve_implicit_f2(m, i, alpha, outer * m->hub_beta[i], gain[i], nn[i], nn[2 + i]);
+        }
         if (x * x >= m->v2[i]) s21 = x > 0 ? m->c21[i] : -m->c21[i];   /* K21 sgn / sqrt(2) */
         else s21 = m->K21[i] * (x / m->sv2[i]) / sqrt(2.0);
         tau[i] = (-gain[i] * x + nn[i] + nn[2 + i] - s21 - m->c22[i] * x * x * x);   /* eq. 22 */
@@ -341,6 +462,7 @@ static const char *law_advance(Instance *inst, double dt) {
     ModelState *m = &inst->m;
     int k, n;
     if (!m->held_valid) return "advance before a successful compute: nothing to hold over the step";
+    if (dt != m->h) set_sample_period(m, dt);           /* the next compute's implicit solve */
     if (!m->fresh) weight_products(m, m->held_nn);      /* a second advance over the same inputs */
     for (k = 0; k < 4; k++) {
         const double ck = dt * m->gamma[k];
@@ -396,22 +518,59 @@ static void write_diagnostics(Instance *inst) {
     v[VR_barrier_status] = (double)m->barrier_status;
 }
 
-/* FixedTimeController.compute_outputs: the torque from the inputs of this communication point */
-static const char *model_outputs(Instance *inst) {
-    ModelState *m = &inst->m;
-    double *v = inst->values;
-    double th[2] = {v[VR_theta1], v[VR_theta2]}, dth[2] = {v[VR_dtheta1], v[VR_dtheta2]};
-    const double thd[2] = {v[VR_theta1_ref], v[VR_theta2_ref]}, dthd[2] = {v[VR_dtheta1_ref], v[VR_dtheta2_ref]};
-    const double ddthd[2] = {v[VR_ddtheta1_ref], v[VR_ddtheta2_ref]};
-    double tau[2] = {0.0, 0.0};
-    int result;
+/* the law's ten inputs from the FMU's: CompositeOutputController.fed_output with variant 1 */
+static void law_inputs(const Instance *inst, double th[2], double dth[2], double thd[2], double dthd[2],
+                       double ddthd[2]) {
+    const ModelState *m = &inst->m;
+    const double *v = inst->values;
+    th[0] = v[VR_theta1]; th[1] = v[VR_theta2]; dth[0] = v[VR_dtheta1]; dth[1] = v[VR_dtheta2];
+    thd[0] = v[VR_theta1_ref]; thd[1] = v[VR_theta2_ref]; dthd[0] = v[VR_dtheta1_ref]; dthd[1] = v[VR_dtheta2_ref];
+    ddthd[0] = v[VR_ddtheta1_ref]; ddthd[1] = v[VR_ddtheta2_ref];
     if (m->variant == 1) {
-        /* CompositeOutputController.compute: y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' */
+        /* y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' */
         th[0] = th[0] + m->beta[0] * v[VR_alpha1];
         th[1] = th[1] + m->beta[1] * v[VR_alpha2];
         dth[0] = dth[0] + m->rate[0] * v[VR_dalpha1];
         dth[1] = dth[1] + m->rate[1] * v[VR_dalpha2];
     }
+}
+
+/* ComputationDelay.predict: the law's inputs one step h ahead under the applied torque
+   (nominal hub model, backward Euler on the damping; trapezoid rule; reference by Taylor) */
+static void predict(const ModelState *m, double h, double th[2], double dth[2], double thd[2], double dthd[2],
+                    const double ddthd[2]) {
+    const double half_h2 = 0.5 * h * h;
+    int i;
+    for (i = 0; i < 2; i++) {
+        const double tau = m->applied[i];
+        double u, b, dth_next;
+        if (tau > m->nright[i]) u = m->nslope[i] * (tau - m->nright[i]);
+        else if (tau < m->nleft[i]) u = m->nslope[i] * (tau - m->nleft[i]);
+        else u = 0.0;
+        b = h / m->nJ[i];
+        dth_next = (dth[i] + b * u) / (1.0 + b * m->nB[i]);
+        th[i] = th[i] + 0.5 * h * (dth[i] + dth_next);
+        dth[i] = dth_next;
+        thd[i] = thd[i] + h * dthd[i] + half_h2 * ddthd[i];
+        dthd[i] = dthd[i] + h * ddthd[i];
+    }
+}
+
+/* FixedTimeController.compute_outputs: the torque from the inputs of this communication point
+   (computation_delay = 1: the torque computed at the last step, ComputationDelay.compute) */
+static const char *model_outputs(Instance *inst) {
+    ModelState *m = &inst->m;
+    double *v = inst->values;
+    double th[2], dth[2], thd[2], dthd[2], ddthd[2];
+    double tau[2] = {0.0, 0.0};
+    int result;
+    if (m->delayed) {
+        v[VR_tau1] = m->applied[0];
+        v[VR_tau2] = m->applied[1];
+        write_diagnostics(inst);
+        return NULL;
+    }
+    law_inputs(inst, th, dth, thd, dthd, ddthd);
     inst->message[0] = '\0';
     result = law_compute(inst, th, dth, thd, dthd, ddthd, tau);
     if (result < 0) return inst->message;
@@ -429,8 +588,40 @@ static const char *model_outputs(Instance *inst) {
     return NULL;
 }
 
+/* ComputationDelay.advance: the inputs at t predicted to t + h, the law there (the torque output
+   from t + h on), its adaptation over the step */
+static const char *delayed_step(Instance *inst, double h) {
+    ModelState *m = &inst->m;
+    double th[2], dth[2], thd[2], dthd[2], ddthd[2], tau[2] = {0.0, 0.0};
+    const char *problem;
+    int result;
+    law_inputs(inst, th, dth, thd, dthd, ddthd);
+    predict(m, h, th, dth, thd, dthd, ddthd);
+    set_sample_period(m, h);
+    inst->message[0] = '\0';
+    result = law_compute(inst, th, dth, thd, dthd, ddthd, tau);
+    if (result < 0) return inst->message;
+    if (result == 1) {
+        /* A real controller stops driving the arm: zero torque, and this step fails. */
+        m->applied[0] = m->applied[1] = 0.0;
+        model_outputs(inst);
+        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping)");
+        return m->step_problem;
+    }
+    if (m->barrier_status && !m->warned) {
+        m->warned = 1;
+        log_msg(inst, SLAVE_WARNING, "%s (barrier_guard = 1: continuing with a saturated barrier)", inst->message);
+    }
+    problem = law_advance(inst, h);
+    if (problem) return problem;
+    m->applied[0] = tau[0];
+    m->applied[1] = tau[1];
+    return model_outputs(inst);
+}
+
 static const char *model_step(Instance *inst, double t, double h) {
     (void)t;
     if (inst->m.step_problem[0]) return inst->m.step_problem;
+    if (inst->m.delayed) return delayed_step(inst, h);
     return law_advance(inst, h);
 }

@@ -4,7 +4,7 @@
 
 #define MODEL_IDENTIFIER_STRING "FixedTimeControllerNative"
 #define MODEL_GUID "{3d9e6c41-7b20-4f8a-b5d2-6e0c1f4a9c0d}"
-#define N_VARIABLES 69
+#define N_VARIABLES 82
 #define MODEL_FEEDTHROUGH 1  /* 1: outputs depend directly on the inputs of the same instant */
 
 #define VR_theta1 0
@@ -76,6 +76,19 @@
 #define VR_beta_2 66
 #define VR_gamma_1 67
 #define VR_gamma_2 68
+#define VR_discretisation_1 69
+#define VR_discretisation_2 70
+#define VR_computation_delay 71
+#define VR_nominal_inertia_1 72
+#define VR_nominal_inertia_2 73
+#define VR_nominal_damping_1 74
+#define VR_nominal_damping_2 75
+#define VR_nominal_deadzone_right_1 76
+#define VR_nominal_deadzone_right_2 77
+#define VR_nominal_deadzone_left_1 78
+#define VR_nominal_deadzone_left_2 79
+#define VR_nominal_deadzone_slope_1 80
+#define VR_nominal_deadzone_slope_2 81
 
 /* causality: 0 input, 1 output, 2 parameter; type: 0 Real, 1 Integer, 2 Boolean */
 static const VariableInfo VARIABLES[N_VARIABLES] = {
@@ -148,6 +161,19 @@ static const VariableInfo VARIABLES[N_VARIABLES] = {
     {"beta_2", 2, 0, 0.0},
     {"gamma_1", 2, 0, 0.0},
     {"gamma_2", 2, 0, 0.0},
+    {"discretisation_1", 2, 1, 1.0},
+    {"discretisation_2", 2, 1, 1.0},
+    {"computation_delay", 2, 1, 1.0},
+    {"nominal_inertia_1", 2, 0, 0.06354},
+    {"nominal_inertia_2", 2, 0, 0.00302},
+    {"nominal_damping_1", 2, 0, 4.0},
+    {"nominal_damping_2", 2, 0, 1.5},
+    {"nominal_deadzone_right_1", 2, 0, 1.0},
+    {"nominal_deadzone_right_2", 2, 0, 1.0},
+    {"nominal_deadzone_left_1", 2, 0, -1.0},
+    {"nominal_deadzone_left_2", 2, 0, -1.0},
+    {"nominal_deadzone_slope_1", 2, 0, 1.0},
+    {"nominal_deadzone_slope_2", 2, 0, 1.0},
 };
 
 #endif /* FIXEDTIMECONTROLLERNATIVE_VARIABLES_H */
