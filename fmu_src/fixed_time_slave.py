@@ -1,16 +1,15 @@
 """FixedTimeController: the paper's neural-network fixed-time law as an FMI 2.0 co-simulation slave.
 
 A thin adapter over :class:`ftlm_controller.FixedTimeController` (paper
-Section 3, eqs. 12-22 and 32-33; see docs/controller.md). Sampling: the
-torque at a communication point is computed from the inputs at that point
-(direct feedthrough) and held over the step; doStep integrates the adaptation
-laws over the step. Barrier guard (``barrier_guard``): when |f1_i| >= k_b_i,
-mode 0 stops the controller for good (until a reset): zero torque from then
-on, ``barrier_status`` = 1 from then on, that step and every later one refused
-(fmi2Discard: pythonfmu has no fmi2Error) and each refusal logged at Error, so a
-host that ignores the refusal still sees the stop in the log and in the outputs
-instead of a silent zero torque; mode 1 logs a warning once and continues with a
-saturated barrier (``barrier_status`` = 1 while outside).
+Section 3, eqs. 12-22 and 32-33; see docs/controller.md); doStep integrates the
+adaptation laws over the step. Barrier guard (``barrier_guard``): when
+|f1_i| >= k_b_i, mode 0 stops the controller for good (until a reset):
+``barrier_status`` = 1 from then on, that step and every later one refused
+(fmi2Discard: pythonfmu has no fmi2Error), each refusal logged at Error, and
+the torque outputs NaN from then on, so that a host that ignores every status
+still sees the stop in its own results (and a plant fed NaN refuses it, naming
+the input); mode 1 logs a warning once and continues with a saturated barrier
+(``barrier_status`` = 1 while outside).
 
 Sampling (``discretisation_i``, ``computation_delay``, the nominal hub model;
 ftlm_controller.sampled): with ``computation_delay`` = 1 (the default) the torque
@@ -18,13 +17,15 @@ output over [t_k, t_k+1] was computed in the doStep from t_k-1 (0 before the fir
 doStep), from the inputs at t_k-1 predicted one step ahead: the output at t_k does
 not depend on the inputs at t_k, so Gauss-Seidel and Jacobi masters give the same
 floats. The modelDescription (static) declares the torque dependent on every input,
-which is true for both settings. With 0 the torque at t_k follows the inputs at t_k.
+which is true for both settings. With 0 the torque at a communication point is
+computed from the inputs there (direct feedthrough) and held over the step.
 
 Variant (``variant``, ftlm_controller.variants): 0 (default) is the law as
 written, fed the hub angles; 1 feeds the same law the composite output
 y = theta + beta alpha, y' = theta' + (beta + gamma) alpha' (parameters
 ``beta_i``, ``gamma_i``; the deflection inputs alpha, dalpha are then used).
 """
+import math
 from operator import itemgetter
 
 from controller_io import FIXED_TIME_DIAGNOSTICS, SAMPLED_DATA_NAMES, fixed_time_rows, input_slots, read_inputs
@@ -85,8 +86,10 @@ class FixedTimeController(AdapterSlave):
         store = self.values
         law = self.law
         if self.stopped:
+            # NaN, not 0: a host that ignores every status still sees the stop in its results
+            # (and the plant refuses a NaN torque, naming it); logged at Error at every step
             t1, t2 = self.tau_slots
-            store[t1] = store[t2] = 0.0
+            store[t1] = store[t2] = math.nan
             store[self.status_slot] = 1
             return
         try:
@@ -113,11 +116,16 @@ class FixedTimeController(AdapterSlave):
         (a1, a2), (d1, d2) = self.deflection_slots
         return self.law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
 
-    def _stop(self, violation):
-        # A real controller stops driving the arm: zero torque, fault latched. The
-        # refused step logs it at Error (adapter_core), with the time.
-        self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque 0, "
+    def _stop(self, violation, found_in_step=False):
+        # The controller stops driving the arm, fault latched; the refused step logs it at
+        # Error (adapter_core), with the time.
+        self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque outputs NaN from now on, "
                         "every later step refused)")
+        self.stopped_at = self.communication_point
+        if not found_in_step:
+            # found computing an output: logged now, with the time (a plant stepped before this
+            # controller would refuse the NaN torque first); a step that finds it refuses with it
+            self.log_error(f"t = {self.stopped_at!r}: {self.stopped}")
         self._write_diagnostics()   # f1 at the violation
         self.compute_outputs()
 
@@ -134,11 +142,8 @@ class FixedTimeController(AdapterSlave):
     def refused_step(self, time):
         if not self.stopped:
             return ""
-        if self.stopped_at is None:   # the step the violation refuses: its reason, with the time
-            self.stopped_at = time
-            return self.stopped
         return (f"controller stopped at t = {self.stopped_at!r} (barrier violated, barrier_guard = 0): "
-                "step refused, torque 0; only a reset restarts it")
+                "step refused, torque outputs NaN; only a reset restarts it")
 
     def advance(self, time, step_size):
         if self.stopped:   # the violation was found computing this step's torque
@@ -149,8 +154,8 @@ class FixedTimeController(AdapterSlave):
             try:
                 self.law.advance(step_size)
             except BarrierViolation as violation:
-                self._stop(violation)
-                return self.refused_step(time)
+                self._stop(violation, found_in_step=True)
+                return self.stopped
             self.compute_outputs()
             return None
         self.law.advance(step_size)

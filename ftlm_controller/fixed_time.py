@@ -650,6 +650,11 @@ class FixedTimeController:
             "held_valid": bool(self._held_valid),
             "fresh": bool(self._fresh),
             "sample_period": self._h,
+            # the diagnostics of the last compute: with a computation delay they are outputs
+            "diagnostics": list(self._diag_row),
+            "tau": tuple(self.tau),
+            "barrier_status": self.barrier_status,
+            "barrier_message": self.barrier_message,
         }
 
     def set_state(self, state: dict) -> None:
@@ -684,6 +689,11 @@ class FixedTimeController:
         self._held_valid = bool(state["held_valid"])
         self._fresh = bool(state.get("fresh", False))
         self.set_sample_period(float(state.get("sample_period", 0.0)))
+        if "diagnostics" in state:
+            self._diag_row = [float(x) for x in state["diagnostics"]]
+            self.tau = tuple(float(x) for x in state["tau"])
+            self.barrier_status = int(state["barrier_status"])
+            self.barrier_message = str(state["barrier_message"])
         if self._fresh:
             # psi.Z must belong to the restored weights
             self._held_nn = self._gram_of(cur)[:4]

@@ -242,18 +242,20 @@ def test_barrier_guard_stop_mode_refuses_the_step(built_fmu):
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
         tau, status = _violating(fmu, guard=0)
-        assert status == 1 and tau == [0.0, 0.0]
+        assert status == 1 and all(map(math.isnan, tau))   # stopped: NaN, which no host can mistake
         with pytest.raises(FMICallException):
             fmu.slave.doStep(0.0, DT)
         errors = [text for level, text in fmu.messages if level == 3]
-        assert len(errors) == 1 and "joint 1" in errors[0] and "k_b_1" in errors[0] and "t = 0.0" in errors[0]
+        # the stop, logged when it is found, then the refused step
+        assert len(errors) == 2 and "joint 1" in errors[0] and "k_b_1" in errors[0] and "t = 0.0" in errors[0]
+        assert "controller stopped at t = 0.0" in errors[1] and "refused" in errors[1]
     finally:
         fmu.close()
 
 
 def test_barrier_guard_stop_is_latched_for_a_host_that_ignores_discard(built_fmu):
     # a host that keeps stepping after fmi2Discard: every later step is refused and logged at
-    # Error, the torque stays 0 and barrier_status 1, even once the inputs are back inside
+    # Error, the torque stays NaN and barrier_status 1, even once the inputs are back inside
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
         _violating(fmu, guard=0)
@@ -263,10 +265,10 @@ def test_barrier_guard_stop_is_latched_for_a_host_that_ignores_discard(built_fmu
             with pytest.raises(FMICallException):
                 fmu.slave.doStep(k * DT, DT)
             fmu.slave.setReal(refs_in, inside)
-            assert fmu.get("tau1", "tau2") == [0.0, 0.0]
+            assert all(map(math.isnan, fmu.get("tau1", "tau2")))
             assert fmu.slave.getInteger([fmu.vr["barrier_status"]]) == [1]
         errors = [text for level, text in fmu.messages if level == 3]
-        assert len(errors) == 4
+        assert len(errors) == 5 and "joint 1" in errors[0]    # the stop, then 4 refused steps
         assert all("controller stopped at t = 0.0" in text and "refused" in text for text in errors[1:])
         # fmi2Reset starts it again
         fmu.slave.reset()

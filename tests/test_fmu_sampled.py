@@ -56,3 +56,46 @@ def test_default_loop_completes_20_s_through_the_master(built_products, step, co
     result, cols = _run(built_products["FTLM_native"], 20.0, step, DEFAULT_SAMPLING, coupling)
     assert result.data[-1, cols["time"]] == pytest.approx(20.0)
     assert np.degrees(np.abs(result.data[:, cols["controller.f1_2"]]).max()) < 5.0
+
+
+@pytest.mark.parametrize("system", ["FTLM", "FTLM_native"])
+@pytest.mark.parametrize("sampling", [AS_WRITTEN, DEFAULT_SAMPLING], ids=["as-written", "default"])
+def test_a_barrier_trip_shows_in_the_recorded_results(built_products, tmp_path, capfd, system, sampling):
+    """barrier_guard 0 tripped: the controller logs why at Error, the run stops (the plant, stepped
+    first, refuses the NaN torque, or the controller refuses its step), and the rows recorded so
+    far end with the controller's NaN torque, which a host that ignores every status records too."""
+    from fmpy.util import read_csv
+
+    from ftlm_io.errors import FtlmError
+
+    output = tmp_path / "run.csv"
+    with pytest.raises(FtlmError, match="tau1 = nan|barrier violated on joint 1"):
+        simulate(built_products[system], stop_time=1.0, step_size=1e-3, parameter_set="paper-simulation",
+                 overrides={**sampling, "controller.k_b_1": 0.05, "plant.theta1_0": 0.1}, output=output,
+                 progress=False)
+    assert "barrier violated on joint 1" in capfd.readouterr().err
+    rows = read_csv(str(tmp_path / "run.partial.csv"))
+    if sampling is AS_WRITTEN:   # found at the output of t_k: the row of t_k records the NaN
+        assert np.isnan(rows["controller.tau1"][-1]) and np.isnan(rows["controller.tau2"][-1])
+    else:                        # found in the step from t_k: the NaN is the output from t_k+1 on
+        assert rows["controller.tau1"][-1] == 0.0 and len(rows) == 1
+
+
+@pytest.mark.parametrize("model", ["FixedTimeController", "FixedTimeControllerNative"])
+def test_with_the_delay_a_host_that_ignores_the_refused_step_reads_nan_torque(built_products, model):
+    from fmu_tools import OpenedFMU
+    from fmpy.fmi1 import FMICallException
+
+    fmu = OpenedFMU(str(built_products[model]))
+    try:
+        fmu.initialize({"k_b_1": 0.05})                       # the defaults: implicit, delay
+        fmu.set("theta1", 0.1)                                 # |f1_1| = 0.1 rad > k_b_1
+        assert fmu.get("tau1", "tau2") == [0.0, 0.0]           # before the first step
+        with pytest.raises(FMICallException):
+            fmu.slave.doStep(0.0, 1e-3)
+        tau = fmu.get("tau1", "tau2")
+        assert np.isnan(tau).all() and fmu.slave.getInteger([fmu.vr["barrier_status"]]) == [1]
+        errors = [text for level, text in fmu.messages if level >= 3]
+        assert any("barrier violated on joint 1" in text and "NaN" in text for text in errors), errors
+    finally:
+        fmu.close()

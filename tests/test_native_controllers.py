@@ -250,7 +250,8 @@ def test_native_fixed_time_state_round_trip_includes_the_weights(product, closed
 
 # ------------------------------------------------------------------ errors: fmi2Error, naming the value
 def _violating(fmu, guard):
-    fmu.initialize({"barrier_guard": guard, "k_b_1": 0.1})
+    # the law as written: the violation is seen at the get (direct feedthrough)
+    fmu.initialize({"barrier_guard": guard, "k_b_1": 0.1, **SampledData.as_written().as_dict()})
     fmu.slave.setReal([fmu.vr[n] for n in INPUTS], [0.3] + [0.0] * 13)   # |f1_1| = 0.3 rad > k_b_1
     return fmu.get("tau1", "tau2"), fmu.slave.getInteger([fmu.vr["barrier_status"]])[0]
 
@@ -259,7 +260,7 @@ def test_barrier_trip_with_guard_0_is_an_fmi2error_of_the_step(product):
     fmu = OpenedFMU(str(product["FixedTimeControllerNative"]))
     try:
         tau, status = _violating(fmu, guard=0)
-        assert status == 1 and tau == [0.0, 0.0]                 # zero torque, as the Python FMU
+        assert status == 1 and all(map(math.isnan, tau))          # NaN torque, as the Python FMU
         with pytest.raises(FMICallException) as e:
             fmu.slave.doStep(0.0, H)
         assert e.value.status == 3                                # fmi2Error, not fmi2Discard
@@ -267,7 +268,9 @@ def test_barrier_trip_with_guard_0_is_an_fmi2error_of_the_step(product):
         assert any("fmi2DoStep" in t and "|f1_1| = |0.29999999999999999 - 0| = 0.29999999999999999 rad >= "
                    "k_b_1 = 0.10000000000000001 rad" in t for t in errors), errors
         with pytest.raises(FMICallException):                     # and the instance stays failed
-            fmu.get("tau1")
+            fmu.slave.doStep(H, H)
+        assert all(map(math.isnan, fmu.get("tau1", "tau2")))      # readable: a host that ignores the
+        assert fmu.slave.getInteger([fmu.vr["barrier_status"]]) == [1]   # error sees the stop
     finally:
         fmu.close()
 

@@ -114,7 +114,7 @@ fmi2Status fmi2Reset(fmi2Component c) {
 static fmi2Status check_vrs(Instance *inst, const char *func, const fmi2ValueReference vr[], size_t nvr,
                             int type, int setting) {
     size_t i;
-    if (check_access(inst, func, vr, nvr) != fmi2OK) return fmi2Error;
+    if (check_access(inst, func, vr, nvr, setting) != fmi2OK) return fmi2Error;
     for (i = 0; i < nvr; i++)
         if (check_variable(inst, func, vr[i], type, setting) != fmi2OK) return fmi2Error;
     return fmi2OK;

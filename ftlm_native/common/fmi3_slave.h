@@ -145,7 +145,7 @@ fmi3Status fmi3Reset(fmi3Instance c) {
 static fmi3Status check_vrs(Instance *inst, const char *func, const fmi3ValueReference vr[], size_t nvr,
                             size_t nValues, int type, int setting) {
     size_t i, count = 0;
-    if (check_access(inst, func, vr, nvr) != fmi3OK) return fmi3Error;
+    if (check_access(inst, func, vr, nvr, setting) != fmi3OK) return fmi3Error;
     for (i = 0; i < nvr; i++) {
         const ArrayOutput *array = array_output(vr[i]);
         if (vr[i] == VR_TIME || array) {

@@ -161,9 +161,11 @@ static SlaveStatus exit_initialization(Instance *inst) {
     return SLAVE_OK;
 }
 
-/* The checks every get and set starts with, before its value references. */
-static SlaveStatus check_access(Instance *inst, const char *func, const void *vr, size_t nvr) {
-    if (inst->state == ST_ERROR || inst->state == ST_TERMINATED)
+/* The checks every get and set (`setting`) starts with, before its value references. */
+static SlaveStatus check_access(Instance *inst, const char *func, const void *vr, size_t nvr, int setting) {
+    /* after an error the values stay readable (FMI allows gets there for diagnosis): a host that
+       ignores the error still reads what the model wrote at it (the stopped controller's NaN torque) */
+    if ((inst->state == ST_ERROR && setting) || inst->state == ST_TERMINATED)
         return fail(inst, func, "called after an error or " SLAVE_FMI "Terminate");
     if (nvr > 0 && !vr) return fail(inst, func, "NULL value reference array");
     return SLAVE_OK;

@@ -15,7 +15,9 @@
  * inputs there (direct feedthrough, lazily at the first get) and held over the step;
  * fmi2DoStep integrates the adaptation laws over [t, t + h] with that compute's Z, f2 held.
  * Unlike the Python FMU, which can only discard, this FMU returns fmi2Error from fmi2DoStep
- * when barrier_guard = 0 and the barrier |f1_i| < k_b_i was violated at the compute.
+ * when barrier_guard = 0 and the barrier |f1_i| < k_b_i was violated at the compute; its torque
+ * outputs are NaN from then on (readable after the error, as FMI allows gets for diagnosis), so
+ * that a host that ignores every status still sees the stop in its results.
  */
 #define N_NODES 256
 #define N_TERMS 9                       /* terms of one half exponent (GaussianRBFBank) */
@@ -575,8 +577,9 @@ static const char *model_outputs(Instance *inst) {
     result = law_compute(inst, th, dth, thd, dthd, ddthd, tau);
     if (result < 0) return inst->message;
     if (result == 1) {
-        /* A real controller stops driving the arm: zero torque, and the step will fail. */
-        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping)");
+        /* The controller stops driving the arm: torque outputs NaN (fixed_time_slave.py), the step fails. */
+        tau[0] = tau[1] = NAN;
+        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN)");
         log_msg(inst, SLAVE_ERROR, "%s", m->step_problem);
     } else if (m->barrier_status && !m->warned) {
         m->warned = 1;
@@ -602,10 +605,10 @@ static const char *delayed_step(Instance *inst, double h) {
     result = law_compute(inst, th, dth, thd, dthd, ddthd, tau);
     if (result < 0) return inst->message;
     if (result == 1) {
-        /* A real controller stops driving the arm: zero torque, and this step fails. */
-        m->applied[0] = m->applied[1] = 0.0;
+        /* The controller stops driving the arm: torque outputs NaN, and this step fails. */
+        m->applied[0] = m->applied[1] = NAN;
         model_outputs(inst);
-        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping)");
+        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN)");
         return m->step_problem;
     }
     if (m->barrier_status && !m->warned) {
