@@ -37,7 +37,7 @@ return OK with the Error log line and change nothing). An invalid parameter
 is logged during exitInitializationMode and the instance then refuses every
 step.
 
-What the guards enforce (issue 16): value references must name a variable of
+What the guards enforce: value references must name a variable of
 the call's type; outputs are never set, fixed parameters only before
 exitInitializationMode; doStep must continue the instance's time (the
 previous step's end, or the start time); fmi2SetFMUstate takes only a state

@@ -12,7 +12,7 @@ plant deadzone.  The writer keeps, per SSP, only the names that the FMU of the
 component declares as parameters, and fails on a name no FMU declares.
 Gamma and Gamma_tau are diagonal gains (Gamma_i I): one scalar per joint.
 
-Our sets (issue 5, docs/reproduction.md), beside the paper's:
+Our sets (docs/reproduction.md), beside the paper's:
 
 * ``virtual-rig``: ``paper-experiment`` (Section 5.2 gains, law as written)
   with the rig's realism switched on in the plant: encoder quantisation
@@ -31,7 +31,7 @@ Our sets (issue 5, docs/reproduction.md), beside the paper's:
   switched to variant 1 and its gains retuned on the rig scenario itself
   (controller parameters only); plant and PSF as in ``virtual-rig``.
 
-Issue 15 (docs/reproduction.md):
+The shaped reference and the decoupled plant (docs/reproduction.md):
 
 * ``shaped``, ``virtual-rig-shaped``: ``paper-simulation`` / ``virtual-rig`` with the
   reference passed through an input shaper matched to the plant's clamped-hub modes (ZVD on
@@ -41,7 +41,7 @@ Issue 15 (docs/reproduction.md):
   paper's simulated numbers imply); ``paper-decoupled-shaped``: the same with its own matched
   shaper.
 
-Issue 14 (docs/ssp.md, "Which set FTLM.ssp binds"):
+Sets that survive Jacobi coupling (docs/ssp.md, "Which set FTLM.ssp binds"):
 
 * ``robust-simulation``: variant 1 tuned (on other references, ftlm/robust_tuning.py) to
   survive the one-step delay of Jacobi coupling at 1 and 2 ms;
@@ -172,7 +172,7 @@ _TUNED_RIG_FIXED_TIME: dict[str, float] = {
 }
 TUNED_VIRTUAL_RIG: dict[str, float] = {**VIRTUAL_RIG, **_TUNED_RIG_FIXED_TIME}
 
-# --- issue 15: the shaped reference and the paper's decoupled simulation plant ---------------
+# --- the shaped reference and the paper's decoupled simulation plant ---------------
 
 def plant_parameters(values: dict):
     """The PlantParameters of a set (its ``plant.*`` values over the defaults)."""
@@ -226,7 +226,7 @@ _ROBUST_FIXED_TIME: dict[str, float] = {
 }
 ROBUST_SIMULATION: dict[str, float] = {**PAPER_SIMULATION, **_ROBUST_FIXED_TIME}
 
-# Issue 14 item 3: the law on the composite output on the shaped reference (the shaper of
+# The law on the composite output on the shaped reference (the shaper of
 # `shaped`, matched to the plant), tuned to survive Jacobi coupling at 1 and 2 ms AND meet ftlm
 # compare's current paper-simulation targets against PSF on the same shaped reference: the
 # search `python -m ftlm.robust_tuning search --for robust-shaped` (seed 1, 150 ES steps, 859 runs,

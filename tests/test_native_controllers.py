@@ -1,4 +1,4 @@
-"""The native C controllers FixedTimeControllerNative and PSFControllerNative (issue 13):
+"""The native C controllers FixedTimeControllerNative and PSFControllerNative:
 the pythonfmu controllers' interface, bit-identical outputs to ftlm_controller (fed inputs
 recorded in a closed loop, every output compared), fmi2Error where the Python FMUs can only
 discard, FMU state, and the closed loop through the master: the same CSV as the Python SSP."""
