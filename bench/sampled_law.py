@@ -26,17 +26,20 @@ def references() -> dict:
 
 
 def ablation_controllers() -> dict:
-    """Chatter ablation: the default with one sign-like term of the law smoothed at a time."""
+    """Chatter ablation: the default with one term of the law weakened at a time."""
+    def ft(**gains):
+        return fixed_time(SampledData(), FixedTimeGains.from_dict(gains))
+
     g = FixedTimeGains()
     return {
         "FT default": fixed_time(SampledData()),
-        "FT default, vartheta1 x 10 (lambda1's kink band wider)": fixed_time(
-            SampledData(), FixedTimeGains.from_dict({"vartheta1_1": 10 * g.vartheta1_1,
-                                                     "vartheta1_2": 10 * g.vartheta1_2})),
-        "FT default, K11 / 10 (lambda1's sign-like term smaller)": fixed_time(
-            SampledData(), FixedTimeGains.from_dict({"K11_1": g.K11_1 / 10, "K11_2": g.K11_2 / 10})),
-        "FT default, K21 / 10 (the sign term of eq. 22 smaller)": fixed_time(
-            SampledData(), FixedTimeGains.from_dict({"K21_1": g.K21_1 / 10, "K21_2": g.K21_2 / 10})),
+        "vartheta1 x 10 (lambda1's kink band wider)": ft(vartheta1_1=10 * g.vartheta1_1,
+                                                         vartheta1_2=10 * g.vartheta1_2),
+        "K11 / 10 (lambda1's sign-like term smaller)": ft(K11_1=g.K11_1 / 10, K11_2=g.K11_2 / 10),
+        "K21 / 10 (the smooth sign term of eq. 22 smaller)": ft(K21_1=g.K21_1 / 10, K21_2=g.K21_2 / 10),
+        "Gamma = 1e-9 (dynamics network frozen at 0)": ft(Gamma_1=1e-9, Gamma_2=1e-9),
+        "Gamma = 1": ft(Gamma_1=1.0, Gamma_2=1.0),
+        "Gamma_tau = 1e-9 (deadzone network frozen at 0)": ft(Gamma_tau_1=1e-9, Gamma_tau_2=1e-9),
         "PSF": psf(),
     }
 
@@ -57,7 +60,7 @@ def main(argv=None) -> int:
         print(markdown(nominal_model_study(refs["plain"], stop=args.stop, log=progress)))
     if args.table in ("ablation", "all"):
         print("\n## Chatter ablation\n")
-        print(markdown(study(refs, steps=(2e-3, 4e-3), couplings=("gauss-seidel",),
+        print(markdown(study({"plain": refs["plain"]}, steps=(1e-3, 2e-3, 4e-3), couplings=("gauss-seidel",),
                              controllers=ablation_controllers(), stop=args.stop, log=progress)))
     return 0
 

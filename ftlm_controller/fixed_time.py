@@ -441,18 +441,30 @@ class FixedTimeController:
                 l = slope[i] if slope[i] < 0.0 else 0.0
                 outer = 1.0 - h * l
                 alpha = outer * (dth[i] * keep) - lam[i] + h * l * dthd[i] - h * ddthd[i]
-                G, n_dyn, n_dz = gain[i], nn[i], nn[2 + i]
+                # the networks' outputs at the end of the step: eqs. 32-33's backward-Euler update
+                # driven by the predicted f2 = x, with |psi| frozen at its current value, is
+                # s (psi - c x Z), so psi.Z becomes s psi.Z - s c |Z|^2 x (a gain on x)
+                G = gain[i]
+                n_out = [0.0, 0.0]
+                for r, k in enumerate((i, 2 + i)):
+                    c = h * self._gamma[k]
+                    s = 1.0 / (1.0 + c * self._sigma[k] + c * self._held_ww[k])
+                    n_out[r] = s * nn[k]
+                    G = G + s * c * self._held_zz[k]
+                n_dyn, n_dz = n_out
                 _, _, right, left, dz_slope = self._nominal[i]
                 x = solve_implicit_f2(alpha, outer * beta, n_dyn + n_dz, G, c21, self._band21[i], sv2, c22,
                                       right, left, dz_slope,
                                       lambda y: self._torque_of(y, G, n_dyn, n_dz, v2, sv2, K21, c21, c22))
+                tau[i] = self._torque_of(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22)
+                continue
             if x * x >= v2:
                 s21 = c21 if x > 0 else -c21                 # K21 sgn / sqrt(2), sgn = +-1
             else:
                 s21 = K21 * (x / sv2) / _SQRT2
             tau[i] = (-gain[i] * x + nn[i] + nn[2 + i]
                       - s21
-                      - c22 * x * x * x)                     # eq. 22, sign corrected (_torque_of)
+                      - c22 * x * x * x)                     # eq. 22, sign corrected
         t0, t1 = tau
         if not (math.isfinite(t0) and math.isfinite(t1)):
             raise ValueError(f"fixed-time controller: non-finite torque {tau} "

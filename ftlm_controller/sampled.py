@@ -21,10 +21,15 @@ theta_d'), l = min(d lambda1/d f1, 0). That gives f2+ = alpha + gamma DZ_n(tau) 
     gamma = (1 - h l) b / (1 + b B_n) > 0,
 
 and the torque is tau = T(x) at the root x of x = alpha + gamma DZ_n(T(x)), T the torque of eq. 22
-as a function of f2 (the barrier gain G and the network outputs N held at the sample). T is
-strictly decreasing and DZ_n non-decreasing, so the root is unique; :func:`solve_implicit_f2` finds
-it in closed form (deadzone band, then the branch of the smooth sign, then a monotone cubic).
-h -> 0: gamma -> 0, alpha -> f2 and x -> f2: the law as written, to first order in h.
+as a function of f2 with the barrier gain G held at the sample and the two networks' outputs taken
+at the end of the step: eqs. 32-33's backward-Euler update driven by f2 = x, with |psi| frozen at
+its current value, gives psi+ = s (psi - c x Z), c = h Gamma, s = 1/(1 + c sigma + c |psi|^2), so
+psi+.Z = s psi.Z - s c |Z|^2 x: a scaled output and one more gain on x (the network term is
+sign-free but adapts fast, Gamma = 100; evaluated at the sample it made most of the torque's
+chatter, docs/controller.md). T is strictly decreasing and DZ_n non-decreasing, so the root is
+unique; :func:`solve_implicit_f2` finds it in closed form (deadzone band, then the branch of the
+smooth sign, then a monotone cubic).
+h -> 0: gamma, c -> 0, s -> 1, alpha -> f2 and x -> f2: the law as written, to first order in h.
 
 Computation delay (``computation_delay = 1``, :class:`ComputationDelay`): the torque is computed at
 t_k from the measurements at t_k and applied from t_k+1 on, so the output at t_k does not depend on

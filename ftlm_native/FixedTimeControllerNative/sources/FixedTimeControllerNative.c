@@ -433,7 +433,19 @@ static int law_compute(Instance *inst, const double th[2], const double dth[2], 
             const double h = m->h, l = slope[i] < 0.0 ? slope[i] : 0.0;
             const double outer = 1.0 - h * l;
             const double alpha = outer * (dth[i] * m->hub_keep[i]) - lam[i] + h * l * dthd[i] - h * ddthd[i];
-            x = solve_implicit_f2(m, i, alpha, outer * m->hub_beta[i], gain[i], nn[i], nn[2 + i]);
+            /* the networks' outputs at the end of the step (fixed_time.py): s psi.Z - s c |Z|^2 x */
+            double G = gain[i], n_out[2];
+            int r;
+            for (r = 0; r < 2; r++) {
+                const int k = r == 0 ? i : 2 + i;
+                const double c = h * m->gamma[k];
+                const double s = 1.0 / (1.0 + c * m->sigma[k] + c * m->held_ww[k]);
+                n_out[r] = s * nn[k];
+                G = G + s * c * m->held_zz[k];
+            }
+            x = solve_implicit_f2(m, i, alpha, outer * m->hub_beta[i], G, n_out[0], n_out[1]);
+            tau[i] = torque_of(m, i, x, G, n_out[0], n_out[1]);
+            continue;
         }
         if (x * x >= m->v2[i]) s21 = x > 0 ? m->c21[i] : -m->c21[i];   /* K21 sgn / sqrt(2) */
         else s21 = m->K21[i] * (x / m->sv2[i]) / sqrt(2.0);
