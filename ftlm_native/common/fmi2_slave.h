@@ -37,6 +37,8 @@ typedef fmi2Status SlaveStatus;
 #define SLAVE_WARNING fmi2Warning
 #define SLAVE_ERROR fmi2Error
 #define SLAVE_FMI "fmi2"
+/* FMI 2.0 allows the getters after fmi2Error, for diagnosis: the values stay readable */
+#define SLAVE_GETS_AFTER_ERROR 1
 #define SLAVE_HOST_FIELDS fmi2CallbackFunctions cb;
 
 #endif

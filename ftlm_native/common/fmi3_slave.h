@@ -33,6 +33,8 @@ typedef fmi3Status SlaveStatus;
 #define SLAVE_WARNING fmi3Warning
 #define SLAVE_ERROR fmi3Error
 #define SLAVE_FMI "fmi3"
+/* after fmi3Error only reset, terminate or free (FMI 3.0 section 2.3.1) */
+#define SLAVE_GETS_AFTER_ERROR 0
 #define SLAVE_HOST_FIELDS fmi3InstanceEnvironment environment; fmi3LogMessageCallback log_message;
 
 #define MAX_ARRAY_ELEMENTS 2

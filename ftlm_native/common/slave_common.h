@@ -11,6 +11,7 @@
  *   SLAVE_OK, SLAVE_WARNING, SLAVE_ERROR  the statuses (the model files log with the last two)
  *   SLAVE_FMI                             "fmi2" or "fmi3": the prefix of the FMI function names
  *                                         in our messages
+ *   SLAVE_GETS_AFTER_ERROR                1 if the getters work after an error (FMI 2.0), else 0
  *   SLAVE_HOST_FIELDS                     the Instance members that hold the host's callbacks
  * and, after including it, defines
  *   static void host_log(Instance *inst, SlaveStatus status, const char *category, const char *message);
@@ -163,9 +164,10 @@ static SlaveStatus exit_initialization(Instance *inst) {
 
 /* The checks every get and set (`setting`) starts with, before its value references. */
 static SlaveStatus check_access(Instance *inst, const char *func, const void *vr, size_t nvr, int setting) {
-    /* after an error the values stay readable (FMI allows gets there for diagnosis): a host that
-       ignores the error still reads what the model wrote at it (the stopped controller's NaN torque) */
-    if ((inst->state == ST_ERROR && setting) || inst->state == ST_TERMINATED)
+    /* FMI 2.0: after an error the values stay readable (gets are allowed there for diagnosis), so
+       that a host that ignores the error still reads what the model wrote at it (the stopped
+       controller's NaN torque); FMI 3.0 allows only reset, terminate or free */
+    if ((inst->state == ST_ERROR && (setting || !SLAVE_GETS_AFTER_ERROR)) || inst->state == ST_TERMINATED)
         return fail(inst, func, "called after an error or " SLAVE_FMI "Terminate");
     if (nvr > 0 && !vr) return fail(inst, func, "NULL value reference array");
     return SLAVE_OK;

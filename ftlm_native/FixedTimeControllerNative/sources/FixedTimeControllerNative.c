@@ -16,8 +16,8 @@
  * fmi2DoStep integrates the adaptation laws over [t, t + h] with that compute's Z, f2 held.
  * Unlike the Python FMU, which can only discard, this FMU returns fmi2Error from fmi2DoStep
  * when barrier_guard = 0 and the barrier |f1_i| < k_b_i was violated at the compute; its torque
- * outputs are NaN from then on (readable after the error, as FMI allows gets for diagnosis), so
- * that a host that ignores every status still sees the stop in its results.
+ * outputs are NaN from then on (readable after the error in the FMI 2.0 build, as FMI 2.0 allows
+ * gets for diagnosis), so that a host that ignores every status still sees the stop in its results.
  */
 #define N_NODES 256
 #define N_TERMS 9                       /* terms of one half exponent (GaussianRBFBank) */
