@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ftlm_controller import SampledData
 from ftlm_cosim.master import Simulation, simulate
 from ftlm.systems import FTLM, SystemSpec
 from ssp.writer import build_ssp
@@ -26,8 +27,12 @@ def test_two_arms_run_independently_and_equal_the_single_arm_runs(product, tmp_p
         both = sim.run(stop_time=0.4, overrides={"controller2.K1_1": 70.0})
         again = sim.run(stop_time=0.4, overrides={"controller2.K1_1": 70.0})   # reusable, deterministic
     assert np.array_equal(both.data, again.data)
-    # the two-arm SSP binds no set: the FMUs' defaults, i.e. paper-simulation
-    single1 = simulate(product["FTLM"], stop_time=0.4, progress=False, parameter_set="paper-simulation")
+    # the two-arm SSP binds no set: the FMUs' defaults, i.e. paper-simulation's gains with the
+    # controller's sampled-data defaults (implicit, computation delay; the shipped sets select
+    # the law as written)
+    sampling = {f"controller.{k}": v for k, v in SampledData().as_dict().items()}
+    single1 = simulate(product["FTLM"], stop_time=0.4, progress=False, parameter_set="paper-simulation",
+                       overrides=sampling)
     single2 = simulate(product["FTLM_PSF"], stop_time=0.4, progress=False, overrides={"controller.K1_1": 70.0})
     cols = {c: i for i, c in enumerate(both.columns)}
     checked = 0
