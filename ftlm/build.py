@@ -1,6 +1,7 @@
 """Build the product: every FMU, as FMI 2.0 and FMI 3.0, then every SSP system that ships them."""
 from __future__ import annotations
 
+import dataclasses
 import sys
 import tempfile
 from pathlib import Path
@@ -76,16 +77,19 @@ def _build_all(out_dir: Path, cross_check: bool, versions: tuple[int, ...]) -> d
         def quiet(_message):
             pass
 
-        from ssp.variants import with_default_variant
-
         for version in versions:
             # FTLM, FTLM_PSF -> the SSP of this version (FTLM.ssp or FTLM_fmi3.ssp, ...)
             system = {name.removesuffix("_fmi3"): path for name, path in ssps[version].items()}
             with tempfile.TemporaryDirectory(prefix="ftlm-cross-check-") as tmp:
                 # bundles are recorded at the FMUs' default parameters: FTLM.ssp binds
-                # robust-shaped, its paper-simulation variant binds exactly the defaults
-                system["FTLM"] = with_default_variant(system["FTLM"], "paper-simulation",
-                                                      Path(tmp) / Path(system["FTLM"]).name)
+                # robust-shaped, and its paper-simulation selects the law as written, while the
+                # controller's start values are the sampled-data defaults; paper-simulation as
+                # PARAMETER_SETS has it (no sampled-data names) binds exactly the defaults
+                spec = (systems.SYSTEMS if version == 2 else systems.FMI3_SYSTEMS)[
+                    "FTLM" if version == 2 else "FTLM_fmi3"]
+                system["FTLM"] = build_ssp(dataclasses.replace(spec, parameter_sets=("paper-simulation",)),
+                                           out_dir / FMU_FOLDERS[version], Path(tmp) / Path(system["FTLM"]).name,
+                                           parameter_sets.PARAMETER_SETS, parameter_sets.DESCRIPTIONS)
                 # native model -> (an SSP with it in a component's place, that component)
                 swaps = {"FTLMPlantNative": ("FTLM", "plant", NATIVE_PLANT_MAP),
                          "RigidArm2": ("FTLM", "plant", RIGID_ARM_MAP),
