@@ -6,9 +6,9 @@ adaptation laws over the step. Barrier guard (``barrier_guard``): when
 |f1_i| >= k_b_i, mode 0 stops the controller for good (until a reset):
 ``barrier_status`` = 1 from then on, that step and every later one refused
 (fmi2Discard: pythonfmu has no fmi2Error), each refusal logged at Error, and
-the torque outputs NaN from then on, so that a host that ignores every status
-still sees the stop in its own results (and a plant fed NaN refuses it, naming
-the input); mode 1 logs a warning once and continues with a saturated barrier
+the torque outputs NaN from the refused step on, so that a host that ignores
+every status still sees the stop in its own results (and a plant fed NaN refuses
+it, naming the input); mode 1 logs a warning once and continues with a saturated barrier
 (``barrier_status`` = 1 while outside).
 
 Sampling (``discretisation_i``, ``computation_delay``, the nominal hub model;
@@ -86,10 +86,12 @@ class FixedTimeController(AdapterSlave):
         store = self.values
         law = self.law
         if self.stopped:
-            # NaN, not 0: a host that ignores every status still sees the stop in its results
-            # (and the plant refuses a NaN torque, naming it); logged at Error at every step
+            # 0 until the step that refuses the stop (so that a plant stepped before this controller
+            # does not refuse first, and the refusal names the cause), NaN from then on: a host
+            # that ignores every status still sees the stop in its results (and a plant fed the
+            # NaN refuses it, naming it)
             t1, t2 = self.tau_slots
-            store[t1] = store[t2] = math.nan
+            store[t1] = store[t2] = 0.0 if self.stopped_at is None else math.nan
             store[self.status_slot] = 1
             return
         try:
@@ -116,16 +118,11 @@ class FixedTimeController(AdapterSlave):
         (a1, a2), (d1, d2) = self.deflection_slots
         return self.law.compute(*inputs, (store[a1], store[a2]), (store[d1], store[d2]))
 
-    def _stop(self, violation, found_in_step=False):
+    def _stop(self, violation):
         # The controller stops driving the arm, fault latched; the refused step logs it at
         # Error (adapter_core), with the time.
-        self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque outputs NaN from now on, "
-                        "every later step refused)")
-        self.stopped_at = self.communication_point
-        if not found_in_step:
-            # found computing an output: logged now, with the time (a plant stepped before this
-            # controller would refuse the NaN torque first); a step that finds it refuses with it
-            self.log_error(f"t = {self.stopped_at!r}: {self.stopped}")
+        self.stopped = (f"{violation} (barrier_guard = 0: controller stopped, torque outputs NaN from the "
+                        "refused step on, every later step refused)")
         self._write_diagnostics()   # f1 at the violation
         self.compute_outputs()
 
@@ -142,6 +139,10 @@ class FixedTimeController(AdapterSlave):
     def refused_step(self, time):
         if not self.stopped:
             return ""
+        if self.stopped_at is None:   # the step the violation refuses: its reason, with the time
+            self.stopped_at = time
+            self.compute_outputs()    # NaN torque from now on
+            return self.stopped
         return (f"controller stopped at t = {self.stopped_at!r} (barrier violated, barrier_guard = 0): "
                 "step refused, torque outputs NaN; only a reset restarts it")
 
@@ -154,8 +155,8 @@ class FixedTimeController(AdapterSlave):
             try:
                 self.law.advance(step_size)
             except BarrierViolation as violation:
-                self._stop(violation, found_in_step=True)
-                return self.stopped
+                self._stop(violation)
+                return self.refused_step(time)
             self.compute_outputs()
             return None
         self.law.advance(step_size)

@@ -242,13 +242,12 @@ def test_barrier_guard_stop_mode_refuses_the_step(built_fmu):
     fmu = OpenedFMU(built_fmu("FixedTimeController"))
     try:
         tau, status = _violating(fmu, guard=0)
-        assert status == 1 and all(map(math.isnan, tau))   # stopped: NaN, which no host can mistake
+        assert status == 1 and tau == [0.0, 0.0]   # 0 until the step refuses the stop, then NaN
         with pytest.raises(FMICallException):
             fmu.slave.doStep(0.0, DT)
         errors = [text for level, text in fmu.messages if level == 3]
-        # the stop, logged when it is found, then the refused step
-        assert len(errors) == 2 and "joint 1" in errors[0] and "k_b_1" in errors[0] and "t = 0.0" in errors[0]
-        assert "controller stopped at t = 0.0" in errors[1] and "refused" in errors[1]
+        assert len(errors) == 1 and "joint 1" in errors[0] and "k_b_1" in errors[0] and "t = 0.0" in errors[0]
+        assert all(map(math.isnan, fmu.get("tau1", "tau2")))   # stopped: NaN, which no host can mistake
     finally:
         fmu.close()
 
@@ -268,7 +267,7 @@ def test_barrier_guard_stop_is_latched_for_a_host_that_ignores_discard(built_fmu
             assert all(map(math.isnan, fmu.get("tau1", "tau2")))
             assert fmu.slave.getInteger([fmu.vr["barrier_status"]]) == [1]
         errors = [text for level, text in fmu.messages if level == 3]
-        assert len(errors) == 5 and "joint 1" in errors[0]    # the stop, then 4 refused steps
+        assert len(errors) == 4 and "joint 1" in errors[0]
         assert all("controller stopped at t = 0.0" in text and "refused" in text for text in errors[1:])
         # fmi2Reset starts it again
         fmu.slave.reset()

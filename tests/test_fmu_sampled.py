@@ -60,25 +60,22 @@ def test_default_loop_completes_20_s_through_the_master(built_products, step, co
 
 @pytest.mark.parametrize("system", ["FTLM", "FTLM_native"])
 @pytest.mark.parametrize("sampling", [AS_WRITTEN, DEFAULT_SAMPLING], ids=["as-written", "default"])
-def test_a_barrier_trip_shows_in_the_recorded_results(built_products, tmp_path, capfd, system, sampling):
-    """barrier_guard 0 tripped: the controller logs why at Error, the run stops (the plant, stepped
-    first, refuses the NaN torque, or the controller refuses its step), and the rows recorded so
-    far end with the controller's NaN torque, which a host that ignores every status records too."""
+def test_a_barrier_trip_stops_the_master_naming_it(built_products, tmp_path, system, sampling):
+    """barrier_guard 0 tripped: the controller refuses the step with the reason (its torque is 0
+    until then, so the plant stepped before it does not refuse first), the master stops with it,
+    and the rows recorded so far are kept."""
     from fmpy.util import read_csv
 
     from ftlm_io.errors import FtlmError
 
     output = tmp_path / "run.csv"
-    with pytest.raises(FtlmError, match="tau1 = nan|barrier violated on joint 1"):
+    with pytest.raises(FtlmError, match="controller: fmi2DoStep returned (discard|error) at t = 0 s: .*barrier violated "
+                                        "on joint 1.*torque outputs NaN"):
         simulate(built_products[system], stop_time=1.0, step_size=1e-3, parameter_set="paper-simulation",
                  overrides={**sampling, "controller.k_b_1": 0.05, "plant.theta1_0": 0.1}, output=output,
                  progress=False)
-    assert "barrier violated on joint 1" in capfd.readouterr().err
     rows = read_csv(str(tmp_path / "run.partial.csv"))
-    if sampling is AS_WRITTEN:   # found at the output of t_k: the row of t_k records the NaN
-        assert np.isnan(rows["controller.tau1"][-1]) and np.isnan(rows["controller.tau2"][-1])
-    else:                        # found in the step from t_k: the NaN is the output from t_k+1 on
-        assert rows["controller.tau1"][-1] == 0.0 and len(rows) == 1
+    assert len(rows) == 1 and rows["controller.tau1"][0] == 0.0
 
 
 @pytest.mark.parametrize("model", ["FixedTimeController", "FixedTimeControllerNative"])

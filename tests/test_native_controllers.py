@@ -260,7 +260,7 @@ def test_barrier_trip_with_guard_0_is_an_fmi2error_of_the_step(product):
     fmu = OpenedFMU(str(product["FixedTimeControllerNative"]))
     try:
         tau, status = _violating(fmu, guard=0)
-        assert status == 1 and all(map(math.isnan, tau))          # NaN torque, as the Python FMU
+        assert status == 1 and tau == [0.0, 0.0]                 # 0 until the step fails, as the Python FMU
         with pytest.raises(FMICallException) as e:
             fmu.slave.doStep(0.0, H)
         assert e.value.status == 3                                # fmi2Error, not fmi2Discard

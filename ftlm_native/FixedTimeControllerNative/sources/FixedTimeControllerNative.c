@@ -589,9 +589,10 @@ static const char *model_outputs(Instance *inst) {
     result = law_compute(inst, th, dth, thd, dthd, ddthd, tau);
     if (result < 0) return inst->message;
     if (result == 1) {
-        /* The controller stops driving the arm: torque outputs NaN (fixed_time_slave.py), the step fails. */
-        tau[0] = tau[1] = NAN;
-        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN)");
+        /* The controller stops driving the arm: zero torque now, NaN from the failing step on
+           (model_step, as fixed_time_slave.py) */
+        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN "
+               "from the refused step on)");
         log_msg(inst, SLAVE_ERROR, "%s", m->step_problem);
     } else if (m->barrier_status && !m->warned) {
         m->warned = 1;
@@ -620,7 +621,8 @@ static const char *delayed_step(Instance *inst, double h) {
         /* The controller stops driving the arm: torque outputs NaN, and this step fails. */
         m->applied[0] = m->applied[1] = NAN;
         model_outputs(inst);
-        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN)");
+        append(m->step_problem, sizeof m->step_problem, " (barrier_guard = 0: stopping, torque outputs NaN "
+               "from the refused step on)");
         return m->step_problem;
     }
     if (m->barrier_status && !m->warned) {
@@ -636,7 +638,10 @@ static const char *delayed_step(Instance *inst, double h) {
 
 static const char *model_step(Instance *inst, double t, double h) {
     (void)t;
-    if (inst->m.step_problem[0]) return inst->m.step_problem;
+    if (inst->m.step_problem[0]) {
+        inst->values[VR_tau1] = inst->values[VR_tau2] = NAN;   /* the stop, refused: NaN torque */
+        return inst->m.step_problem;
+    }
     if (inst->m.delayed) return delayed_step(inst, h);
     return law_advance(inst, h);
 }
