@@ -59,7 +59,9 @@ The tuned sets' ``variant``, ``beta_i`` and ``gamma_i`` are also PSFController p
 
 from __future__ import annotations
 
-__all__ = ["PARAMETER_SETS", "PAPER_SIMULATION", "PAPER_EXPERIMENT", "DESCRIPTIONS", "plant_parameters",
+from ftlm_controller.sampled import SampledData
+
+__all__ = ["PARAMETER_SETS", "SSP_PARAMETER_SETS", "SAMPLING_OF_SET", "PAPER_SIMULATION", "PAPER_EXPERIMENT", "DESCRIPTIONS", "plant_parameters",
            "matching_shaper"]
 
 
@@ -77,21 +79,22 @@ def _set(**pairs) -> dict[str, float]:
 _DEADZONE = {"plant.b_r1": 1.0, "plant.b_r2": 1.0, "plant.b_l1": -1.0, "plant.b_l2": -1.0}
 # The law as written (ftlm_controller.variants, variant 0), stated explicitly: a selected set
 # replaces the bound one name by name (docs/ssp.md), so every set must name what the default
-# set (robust-shaped: variant 1, a shaped reference) names.
+# binding (the FMUs' start values: the sampled law, a shaped reference) or another set names.
 _AS_WRITTEN = {"controller.variant": 0, "controller.beta_1": 0.0, "controller.beta_2": 0.0,
                "controller.gamma_1": 0.0, "controller.gamma_2": 0.0}
 
 
 
 def _unshaped_reference() -> dict[str, float]:
-    """The reference's shaper parameters at the FMU's defaults (no shaper), stated explicitly for
-    the same reason as ``_AS_WRITTEN``: the default set (robust-shaped) shapes the reference, and
-    a selected set must switch that off, not inherit it."""
+    """The reference's shaper parameters with both shapers off (the plain command), stated
+    explicitly for the same reason as ``_AS_WRITTEN``: the FMUs' default reference is shaped
+    (ZVD x ZV, ftlm_controller.reference.ReferenceParams), and a selected unshaped set must switch
+    that off, not inherit it. The modes and the EI tolerance stay at their defaults."""
     import dataclasses
 
-    from ftlm_controller.reference import ReferenceParams
+    from ftlm_controller.reference import UNSHAPED, ReferenceParams
 
-    return {f"reference.{f.name}": f.default for f in dataclasses.fields(ReferenceParams)
+    return {f"reference.{f.name}": UNSHAPED.get(f.name, f.default) for f in dataclasses.fields(ReferenceParams)
             if f.name.startswith(("mode1_", "mode2_", "ei_tolerance"))}
 
 
@@ -282,6 +285,22 @@ PARAMETER_SETS: dict[str, dict[str, float]] = {
     "robust-simulation": ROBUST_SIMULATION,
     "robust-shaped": ROBUST_SHAPED,
 }
+
+# How each set samples the fixed-time law (ftlm_controller.sampled; the controller FMUs' start
+# values are implicit with the computation delay compensated). Decided per set:
+# * paper-simulation, paper-experiment, virtual-rig, shaped, virtual-rig-shaped, paper-decoupled,
+#   paper-decoupled-shaped: they state the paper's law, which is the law as written evaluated at
+#   the sample (explicit, torque from the inputs of the same instant);
+# * tuned-simulation, tuned-virtual-rig, robust-simulation, robust-shaped: their gains were tuned
+#   with that same explicit, direct-feedthrough law (ftlm/robust_tuning.py), so they keep it.
+# So every set selects explicit + no delay, named in full for the reason of _AS_WRITTEN. The
+# names go into the SSPs' .ssv files (SSP_PARAMETER_SETS) and not into PARAMETER_SETS, whose
+# in-process readers (ftlm/rig_study.py's make_controllers passes every controller name it does
+# not know to FixedTimeGains) build the law without a sampling, which is the same law as written.
+_SAMPLED_AS_WRITTEN = {f"controller.{name}": value for name, value in SampledData.as_written().as_dict().items()}
+SAMPLING_OF_SET = {name: _SAMPLED_AS_WRITTEN for name in PARAMETER_SETS}
+SSP_PARAMETER_SETS: dict[str, dict[str, float]] = {
+    name: {**values, **SAMPLING_OF_SET[name]} for name, values in PARAMETER_SETS.items()}
 
 # tuned set -> the paper's set it was tuned from (its plant, its PSF gains; the controller differs)
 TUNED_FROM = {"tuned-simulation": "paper-simulation", "tuned-virtual-rig": "virtual-rig"}

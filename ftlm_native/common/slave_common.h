@@ -12,6 +12,7 @@
  *   SLAVE_OK, SLAVE_WARNING, SLAVE_ERROR  the statuses (the model files log with the last two)
  *   SLAVE_FMI                             "fmi2" or "fmi3": the prefix of the FMI function names
  *                                         in our messages
+ *   SLAVE_GETS_AFTER_ERROR                1 if the getters work after an error (FMI 2.0), else 0
  *   SlaveHost                             a struct of the host's callbacks (Instance.host)
  *   SLAVE_TYPE_NAMES                      the names of its types Real, Integer, Boolean in messages
  * and, after including it, defines
@@ -381,7 +382,11 @@ static SlaveStatus check_access(Instance *inst, const char *func, const unsigned
     char names[400];
     if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (nvr > 0 && !vr) return refuse(inst, func, "NULL value reference array");
-    if (inst->state == ST_ERROR) return refuse(inst, func, "called after an error");
+    /* FMI 2.0: after an error the values stay readable (gets are allowed there for diagnosis), so
+       that a host that ignores the error still reads what the model wrote at it (the stopped
+       controller's NaN torque); FMI 3.0 allows only reset, terminate or free */
+    if (inst->state == ST_ERROR && (setting || !SLAVE_GETS_AFTER_ERROR))
+        return refuse(inst, func, "called after an error");
     if (inst->state == ST_TERMINATED && setting)
         return refuse(inst, func, "%s: called after " SLAVE_FMI "Terminate: nothing set", names_of(vr, nvr, names,
                       sizeof names));
