@@ -6,6 +6,7 @@ from ftlm_analysis import closed_loop
 from ftlm_controller import FixedTimeGains, ReferenceGenerator, SampledData
 from ftlm_controller.variants import make_fixed_time
 from ftlm_cosim.master import simulate
+from ftlm_io.atomic import partial_path
 from ftlm_plant import Plant
 
 # the sampled-data defaults on the paper's simulation case (the paper's sets select the law as written)
@@ -74,7 +75,7 @@ def test_a_barrier_trip_stops_the_master_naming_it(built_products, tmp_path, sys
         simulate(built_products[system], stop_time=1.0, step_size=1e-3, parameter_set="paper-simulation",
                  overrides={**sampling, "controller.k_b_1": 0.05, "plant.theta1_0": 0.1}, output=output,
                  progress=False)
-    rows = read_csv(str(tmp_path / "run.partial.csv"))
+    rows = read_csv(str(partial_path(tmp_path / "run.csv")))
     assert len(rows) == 1 and rows["controller.tau1"][0] == 0.0
 
 

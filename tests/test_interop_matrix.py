@@ -30,19 +30,22 @@ def cells(product):
     return cell
 
 
+def _integer_probe_is_the_sets(cell) -> bool:
+    """The Integer value of the set read back from the FMUs is the set's (the probe the matrix chose)."""
+    key = next(k for k, v in cell["expected"].items() if isinstance(v, int) and not isinstance(v, bool))
+    return cell["probes"][key] == cell["expected"][key]
+
+
 @pytest.mark.parametrize("set_name", [DEFAULT_SET, "tuned-virtual-rig"])
 def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
     ours = cells("FTLM_native", set_name, "ours")
     jacobi = cells("FTLM_native", set_name, "ours-jacobi")
     lc = cells("FTLM_native", set_name, "libcosim")
     assert ours["status"] == "completes", ours.get("error")
-    if set_name == DEFAULT_SET:
-        # the FMUs' defaults are the paper's law as written: under Jacobi coupling it reaches its
-        # barrier, and libcosim refuses the same step
-        assert jacobi["status"] == "fails" and jacobi["time"] == pytest.approx(7.287)
-    else:
-        assert jacobi["status"] == "completes", jacobi.get("error")
-        assert 0.0 < im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1   # the one-step delay
+    # the FMUs' defaults (the sampled-data law with its computation delay) complete under both
+    # couplings; the set (the law as written, direct feedthrough) differs by the one-step delay
+    assert jacobi["status"] == "completes", jacobi.get("error")
+    assert 0.0 <= im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1
     cmp = im.compare_cells(lc, jacobi, H)
     assert cmp["same_outcome"], (lc, jacobi)
     if lc["status"] == "completes":   # libcosim is ftlm run --coupling jacobi bit for bit
@@ -55,7 +58,7 @@ def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
         applied = im.compare_cells(c, c, H)["applied"]
         assert applied is (None if (importer, set_name) == ("ecos", DEFAULT_SET) else True), (importer, c)
     if set_name != DEFAULT_SET:
-        assert cells("FTLM_native", set_name, "ecos")["probes"]["controller.variant"] == 1
+        assert _integer_probe_is_the_sets(cells("FTLM_native", set_name, "ecos"))
         # Ecos's master is neither of ours bit for bit (its initialization: docs/interop.md)
         ecos = im.compare_cells(cells("FTLM_native", set_name, "ecos"), jacobi, H)
         assert ecos["same_outcome"] and 0.0 < ecos["max_difference"] < 0.1
@@ -65,14 +68,14 @@ def test_fmpy_applies_the_set_from_read_ssv_and_differs_by_its_clock_only(cells)
     c = cells("FTLM_native", "tuned-virtual-rig", "fmpy")
     assert c["status"] == "completes", c.get("error")
     cmp = im.compare_cells(c, cells("FTLM_native", "tuned-virtual-rig", "ours-jacobi"), H)
-    assert cmp["applied"] is True and c["probes"]["controller.variant"] == 1
+    assert cmp["applied"] is True and _integer_probe_is_the_sets(c)
     # fmpy adds its time up in floats: the reference it hands the FMUs rounds differently
     assert 0.0 <= cmp["max_difference"] < 1e-6
 
 
 def test_pythonfmu_ssp_with_an_integer_carrying_set(cells):
     jacobi = cells("FTLM", "tuned-simulation", "ours-jacobi")
-    assert jacobi["status"] == "completes" and jacobi["probes"]["controller.variant"] == 1
+    assert jacobi["status"] == "completes" and _integer_probe_is_the_sets(jacobi)
     lc = im.compare_cells(cells("FTLM", "tuned-simulation", "libcosim"), jacobi, H)
     assert lc == {"same_outcome": True, "max_difference": 0.0, "applied": True}
 
