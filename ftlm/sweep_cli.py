@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
+from ftlm_batch.workers import usable_cores
 from ftlm_io.errors import FtlmError
 from ftlm_io.options import check_numbers
 
@@ -33,7 +33,8 @@ def add_arguments(p) -> None:
                         "shaping-sensitivity: the shaped scenario's targets with the shaper's modes and the "
                         "plant off (docs/reproduction.md)")
     p.add_argument("--workers", type=int, default=None,
-                   help=f"local worker processes (default: the number of cores, {os.cpu_count()})")
+                   help=f"local worker processes (default and most: the cores this process may use, "
+                        f"{usable_cores()})")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster (e.g. tcp://host:8786)")
     p.add_argument("--timeout", type=float, default=None,
                    help="seconds per run; a run over it is recorded as timeout and its worker killed and replaced")

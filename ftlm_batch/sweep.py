@@ -52,6 +52,7 @@ import numpy as np
 from ftlm_io.atomic import AppendFile, check_folder, locked, replacing, write_bytes, write_text
 from ftlm_io.version import generation_tool, version
 from ftlm_io.errors import FtlmError
+from .workers import cap_workers
 from .spec import RunSpec, SweepSpec, expand_runs, load_spec, validate_names
 
 __all__ = ["execute", "run_sweep", "SweepReport", "SIGNALS", "summary_table",
@@ -720,8 +721,11 @@ def _run(spec, runs, store, order, workers, scheduler, timeout, retry_failed, qu
                           "k_b": _k_b_fallback(parameter_set, r.overrides, parameter_sets),
                           "band_deg": spec.band_deg}))
     progress = _Progress(len(todo), quiet)
-    # never more local workers than runs to do (--workers 32 for one run starts one)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(todo) or 1))
+    # never more local workers than usable cores (more only share them), nor than runs to do
+    # (--workers 32 for one run starts one); a Dask cluster sizes itself
+    if scheduler is None:
+        workers = cap_workers(workers)
+    workers = max(1, min(workers or 1, len(todo) or 1))
     if not quiet:
         where = f"Dask scheduler {scheduler}" if scheduler is not None else \
             f"{workers} local worker process(es)"

@@ -23,6 +23,7 @@ import math
 import sys
 from pathlib import Path
 
+from ftlm_batch.workers import cap_workers
 from ftlm_io.atomic import write_text
 
 DEG = math.pi / 180.0
@@ -89,6 +90,7 @@ def run_all(sets=None, workers: int = 2) -> dict:
     """Every cell; ``{"references", "cases", "sets", "cells": {set: {reference: {case: cell}}}}``."""
     sets = list(sets or shipped_sets())
     tasks = [(s, r, c, h) for s in sets for r in REFERENCES for c, h in CASES]
+    workers = cap_workers(workers)   # more processes than cores only share them
     if workers > 1:
         import multiprocessing
 
