@@ -39,7 +39,8 @@ step.
 
 What the guards enforce: value references must name a variable of
 the call's type; outputs are never set, fixed parameters only before
-exitInitializationMode; doStep must continue the instance's time (the
+exitInitializationMode; exitInitializationMode only after enterInitializationMode
+(once; the line names the call order, as the native twins'); doStep must continue the instance's time (the
 previous step's end, or the start time); fmi2SetFMUstate takes only a state
 of this model; serialization (canSerializeFMUstate="false") writes nothing and
 logs an Error. Only a BaseException (a second Ctrl-C in the host, SystemExit)
@@ -244,6 +245,7 @@ class AdapterSlave:
         self.output_refs = [self.index[r.name] for r in self.interface if r.causality == "output"]
         self.parameter_refs = [self.index[r.name] for r in self.interface if r.causality == "parameter"]
         self.initialized = False
+        self.in_initialization = False    # between fmi2EnterInitializationMode and fmi2ExitInitializationMode
         self.terminated = False
         self.outputs_stale = True
         self.failure = ""
@@ -327,10 +329,35 @@ class AdapterSlave:
 
     @_fmi_call("enter_initialization_mode")
     def enter_initialization_mode(self):
-        pass
+        if not (self.initialized or self.terminated or self.failure):
+            self.in_initialization = True
+
+    def _not_in_initialization(self) -> str:
+        """Why fmi2ExitInitializationMode cannot run now (the call order), or '' when it can.
+        The native twins say the same (exit_order_problem in ftlm_native/common/slave_common.h)."""
+        if self.in_initialization:
+            return ""
+        if self.terminated:
+            why = "called after fmi2Terminate"
+        elif self.initialized:
+            why = "called again after initialization"
+        elif self.failure:
+            why = "called after an error"
+        else:
+            why = "called before fmi2EnterInitializationMode"
+        return f"fmi2ExitInitializationMode: {why}: the instance is not in initialization mode"
 
     @_fmi_call("exit_initialization_mode")
     def exit_initialization_mode(self):
+        # pythonfmu's C layer passes the call through in any state; refused here with an Error
+        # line (pythonfmu has no path to fmi2Error, see above) and every later step refused
+        wrong_order = self._not_in_initialization()
+        if wrong_order:
+            self.log_error(wrong_order)
+            self.initialized = False   # as the native twin, which goes to its error state
+            self.failure = self.failure or f"doStep refused: {wrong_order}"
+            return
+        self.in_initialization = False
         self._writable = self._settable_after   # fixed parameters: no writes from now on
         self._writable_real = self._writable["Real"]
         self.failure = self._configure_checked()

@@ -140,3 +140,49 @@ def test_twins_log_the_same_line_and_step_on_alike(twins, python, native, fmi):
         assert p_status == 0, (label, python_answers[label])        # pythonfmu's only non-fatal one
         assert len(n_lines) == 1 and n_lines == p_lines, (label, p_lines, n_lines)
     assert python_rows == native_rows   # both instances step on, bit for bit alike, and read alike after
+
+
+def _exit_out_of_order(path, fmi, before):
+    """fmi*ExitInitializationMode after the calls `before` ("none": right after instantiation;
+    "initialized": after a whole initialization; "terminated": after fmi*Terminate): the
+    answer (status, Error lines) and the answer of the first doStep after it."""
+    from fmpy import extract
+
+    opener = OpenedFMU if fmi == 2 else OpenedFMU3
+    unzipped = extract(str(path))
+    fmu = opener(str(path), instance_name="order", unzip_dir=unzipped)
+    try:
+        if before in ("initialized", "terminated"):
+            fmu.initialize(START)
+            fmu.slave.doStep(0.0, DT)
+        if before == "terminated":
+            fmu.slave.terminate()
+        exit_answer = _answer(fmu, fmu.slave.exitInitializationMode)
+        t = 0.0 if before == "none" else DT
+        step_answer = _answer(fmu, lambda: fmu.slave.doStep(t, DT))
+    finally:
+        fmu.close()
+        shutil.rmtree(unzipped, ignore_errors=True)
+    return exit_answer, step_answer
+
+
+@pytest.mark.parametrize("before, why", [
+    ("none", "called before {f}EnterInitializationMode"),
+    ("initialized", "called again after initialization"),
+    ("terminated", "called after {f}Terminate")], ids=["without-enter", "twice", "after-terminate"])
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("python, native", TWINS, ids=[t[1] for t in TWINS])
+def test_exit_initialization_out_of_order_is_refused_alike(twins, python, native, fmi, before, why):
+    """Both twins refuse fmi*ExitInitializationMode outside initialization mode with the same
+    line naming the call order, and then refuse to step. The native FMUs return fmi*Error;
+    pythonfmu can only return OK (an exception is Fatal), with the line at status Error."""
+    python_fmu, native_fmu = twins(python, native, fmi)
+    f = f"fmi{fmi}"
+    line = f"{f}ExitInitializationMode: {why.format(f=f)}: the instance is not in initialization mode"
+    (p_status, p_lines), (p_step, p_step_lines) = _exit_out_of_order(python_fmu, fmi, before)
+    (n_status, n_lines), (n_step, n_step_lines) = _exit_out_of_order(native_fmu, fmi, before)
+    assert (n_status, n_lines) == (ERROR, [line])
+    assert (p_status, p_lines) == (0, [line])
+    # the instance steps no more: fmi*Error (native, pythonfmu3), fmi2Discard (pythonfmu)
+    assert n_step == ERROR and len(n_step_lines) == 1
+    assert p_step == (2 if fmi == 2 else ERROR) and len(p_step_lines) == 1

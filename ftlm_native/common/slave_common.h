@@ -339,13 +339,25 @@ static void reset_instance(Instance *inst) {
     set_start_values(inst);
 }
 
+/* Why ExitInitializationMode cannot run in this state: the call order, in the words of the
+   pythonfmu twins (AdapterSlave._not_in_initialization in fmu_src/adapter_core.py) */
+static const char *exit_order_problem(const Instance *inst) {
+    switch (inst->state) {
+    case ST_INSTANTIATED: return "called before " SLAVE_FMI "EnterInitializationMode";
+    case ST_STEP: return "called again after initialization";
+    case ST_TERMINATED: return "called after " SLAVE_FMI "Terminate";
+    default: return "called after an error";
+    }
+}
+
 /* ExitInitializationMode: the parameters are checked and the constants derived (model_configure),
    then the outputs are computed (lazily, with feedthrough) */
 static SlaveStatus exit_initialization(Instance *inst) {
     const char *func = SLAVE_FMI "ExitInitializationMode";
     const char *problem;
     if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
-    if (inst->state != ST_INIT) return fail(inst, func, "called in the wrong state");
+    if (inst->state != ST_INIT)
+        return fail(inst, func, "%s: the instance is not in initialization mode", exit_order_problem(inst));
     problem = model_configure(inst);
     if (problem) return fail(inst, func, "invalid parameter: %s", problem);
     inst->state = ST_STEP;
