@@ -47,7 +47,8 @@ logs an Error. Only a BaseException (a second Ctrl-C in the host, SystemExit)
 still leaves as fmi2Fatal: the instance keeps pythonfmu's over-released
 objects alive (:meth:`AdapterSlave._escaped`), so the host does not crash
 later, and refuses every later call with fmi2Fatal (fatal is sticky).
-pythonfmu 0.7.0 does not pass the host's GUID to Python: it cannot be checked.
+pythonfmu 0.7.0 does not pass the host's GUID to Python, nor pythonfmu3 0.3.4 the instantiationToken:
+it cannot be checked here (the native FMUs refuse a wrong one, naming both).
 
 Standard library only: shipped inside each FMU next to the slave script.
 """

@@ -344,6 +344,6 @@ def test_guid_is_checked_where_pythonfmu_lets_us(built_products, plant):
 
     ok, messages = instantiate(built_products["FTLMPlantNative"], extract(built_products["FTLMPlantNative"]),
                                "FTLMPlantNative")
-    assert not ok and any("GUID does not match" in m for m in messages)
+    assert not ok and any("does not match this FMU's GUID" in m for m in messages)
     ok, _ = instantiate(plant[0], plant[1], "FTLMPlant")
     assert ok   # pythonfmu: not checkable

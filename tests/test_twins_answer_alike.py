@@ -186,3 +186,61 @@ def test_exit_initialization_out_of_order_is_refused_alike(twins, python, native
     # the instance steps no more: fmi*Error (native, pythonfmu3), fmi2Discard (pythonfmu)
     assert n_step == ERROR and len(n_step_lines) == 1
     assert p_step == (2 if fmi == 2 else ERROR) and len(p_step_lines) == 1
+
+
+WRONG_GUID = "{00000000-0000-0000-0000-000000000000}"
+
+
+def _instantiate_with(path, fmi, guid):
+    """Instantiate the FMU at ``path`` with ``guid`` (FMI 3.0: instantiationToken) through fmpy:
+    (instantiated, the lines logged at status Error, the FMU's own GUID / token)."""
+    from fmpy import extract, read_model_description
+    from fmpy.fmi2 import FMU2Slave
+    from fmpy.fmi3 import FMU3Slave
+
+    from ftlm_cosim import fmu_log
+
+    description = read_model_description(str(path))
+    unzipped = extract(str(path))
+    lines = []
+    slave = (FMU2Slave if fmi == 2 else FMU3Slave)(
+        guid=guid, unzipDirectory=unzipped, modelIdentifier=description.coSimulation.modelIdentifier,
+        instanceName="wrong-guid")
+    key = None
+    try:
+        if fmi == 2:
+            callbacks, key = fmu_log.callbacks(lambda status, text: lines.append((status, text)))
+            slave.instantiate(callbacks=callbacks, loggingOn=True)
+        else:
+            slave.instantiate(loggingOn=True, logMessage=lambda env, status, category, message: lines.append(
+                (status, message.decode("utf-8", "replace"))))
+        slave.freeInstance()
+        instantiated = True
+    except Exception:
+        instantiated = False
+    finally:
+        if key is not None:
+            fmu_log.release(key)
+        shutil.rmtree(unzipped, ignore_errors=True)
+    return instantiated, [text for status, text in lines if status >= ERROR], description.guid
+
+
+@pytest.mark.parametrize("fmi", [2, 3])
+@pytest.mark.parametrize("python, native", TWINS, ids=[t[1] for t in TWINS])
+def test_a_wrong_guid_is_refused_by_the_native_twin_naming_both_and_cannot_be_checked_by_pythonfmu(
+        twins, python, native, fmi):
+    """The native FMUs refuse a GUID (FMI 3.0: instantiationToken) that is not theirs, in one
+    line naming both. pythonfmu 0.7.0's fmi2Instantiate does not pass the GUID on (the
+    Python slave is built from instance_name, resources, logger and visible only), nor does
+    pythonfmu3 0.3.4's CppfmuInstantiateSlave (its token parameter is unnamed): the pythonfmu
+    twins cannot check it and instantiate (docs/reliability.md, section 7)."""
+    python_fmu, native_fmu = twins(python, native, fmi)
+    instantiated, lines, own = _instantiate_with(native_fmu, fmi, WRONG_GUID)
+    expected = (f"fmi2Instantiate: the host's GUID {WRONG_GUID} does not match this FMU's GUID {own}: "
+                "not instantiated" if fmi == 2 else
+                f"fmi3InstantiateCoSimulation: the host's instantiationToken {WRONG_GUID} does not match this "
+                f"FMU's instantiationToken {own}: not instantiated")
+    assert (instantiated, lines) == (False, [expected])
+    assert _instantiate_with(native_fmu, fmi, own)[:2] == (True, [])   # its own GUID instantiates
+    instantiated, lines, _ = _instantiate_with(python_fmu, fmi, WRONG_GUID)
+    assert (instantiated, lines) == (True, [])   # pythonfmu: not checkable, accepted

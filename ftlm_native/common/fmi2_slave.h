@@ -77,8 +77,15 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     if (!guid || strcmp(guid, MODEL_GUID) != 0) {
-        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
-                          "%s", "fmi2Instantiate: GUID does not match " MODEL_GUID);
+        /* both GUIDs, so that the host sees which FMU (or build) it read the other from */
+        char message[400];
+        if (guid)
+            snprintf(message, sizeof message, "fmi2Instantiate: the host's GUID %.200s does not match this FMU's "
+                     "GUID " MODEL_GUID ": not instantiated", guid);
+        else
+            snprintf(message, sizeof message, "fmi2Instantiate: the host gave no GUID (NULL); this FMU's GUID is "
+                     MODEL_GUID ": not instantiated");
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError", "%s", message);
         return NULL;
     }
     host.cb = *functions;

@@ -87,8 +87,16 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
     (void)nRequired; (void)intermediateUpdate;
     if (!logMessage) return NULL;
     if (!token || strcmp(token, FMI3_INSTANTIATION_TOKEN) != 0) {
-        logMessage(environment, fmi3Error, "logStatusError",
-                   "fmi3InstantiateCoSimulation: instantiationToken does not match " FMI3_INSTANTIATION_TOKEN);
+        /* both tokens, so that the host sees which FMU (or build) it read the other from */
+        char message[400];
+        if (token)
+            snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the host's instantiationToken %.200s "
+                     "does not match this FMU's instantiationToken " FMI3_INSTANTIATION_TOKEN ": not instantiated",
+                     token);
+        else
+            snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the host gave no instantiationToken "
+                     "(NULL); this FMU's instantiationToken is " FMI3_INSTANTIATION_TOKEN ": not instantiated");
+        logMessage(environment, fmi3Error, "logStatusError", message);
         return NULL;
     }
     host.environment = environment;
