@@ -1,7 +1,7 @@
 """How many local worker processes a batch starts: never more than the cores this process
 may run on, since more only share those cores and each worker costs a Python interpreter
-with numpy and the FMUs loaded (``ftlm sweep``, ``ftlm study robustness``, ``ftlm study
-generalisation`` all size their pools here)."""
+with numpy and the FMUs loaded (``ftlm sweep``, ``ftlm study robustness`` and
+``python -m ftlm.studies.generalisation run`` all size their pools here)."""
 from __future__ import annotations
 
 import os

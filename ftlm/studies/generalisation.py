@@ -190,7 +190,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ftlm.studies.generalisation", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help=f"run every cell and record it in {RECORD.relative_to(ROOT)}")
-    run.add_argument("--workers", type=int, default=2)
+    run.add_argument("--workers", type=int, default=2,
+                     help="worker processes (default 2; at most the cores this process may use)")
     run.add_argument("--sets", default=None,
                      help="only these sets (comma-separated), merged into the existing record: a rerun in parts "
                           "(the whole takes about 6 CPU minutes)")

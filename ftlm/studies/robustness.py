@@ -331,7 +331,8 @@ def add_arguments(p, positional: bool = True) -> None:
                    help="default: all of " + ", ".join(CONFIGURATIONS))
     p.add_argument("--couplings", nargs="+", default=list(COUPLINGS), choices=COUPLINGS)
     p.add_argument("--step-sizes", nargs="+", type=float, default=list(STEP_SIZES), metavar="H")
-    p.add_argument("--workers", type=int, default=None)
+    p.add_argument("--workers", type=int, default=None,
+                   help="local worker processes (default and most: the cores this process may use)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     p.add_argument("--timeout", type=float, default=None, help="seconds per run")
     p.add_argument("--quiet", action="store_true")
