@@ -23,6 +23,7 @@ import math
 import sys
 from pathlib import Path
 
+from ftlm_batch.workers import cap_workers
 from ftlm_io.atomic import write_text
 
 DEG = math.pi / 180.0
@@ -89,6 +90,7 @@ def run_all(sets=None, workers: int = 2) -> dict:
     """Every cell; ``{"references", "cases", "sets", "cells": {set: {reference: {case: cell}}}}``."""
     sets = list(sets or shipped_sets())
     tasks = [(s, r, c, h) for s in sets for r in REFERENCES for c, h in CASES]
+    workers = cap_workers(workers)   # more processes than cores only share them
     if workers > 1:
         import multiprocessing
 
@@ -188,7 +190,8 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ftlm.studies.generalisation", description=__doc__.split("\n")[0])
     sub = parser.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help=f"run every cell and record it in {RECORD.relative_to(ROOT)}")
-    run.add_argument("--workers", type=int, default=2)
+    run.add_argument("--workers", type=int, default=2,
+                     help="worker processes (default 2; at most the cores this process may use)")
     run.add_argument("--sets", default=None,
                      help="only these sets (comma-separated), merged into the existing record: a rerun in parts "
                           "(the whole takes about 6 CPU minutes)")
