@@ -22,7 +22,7 @@ from ftlm_controller.reference import ReferenceParams
 
 def references() -> dict:
     shaped = {k.split(".", 1)[1]: v for k, v in SHAPED.items() if k.startswith("reference.")}
-    return {"plain": ReferenceParams(), "shaped": ReferenceParams(**shaped)}
+    return {"plain": ReferenceParams.plain(), "shaped": ReferenceParams(**shaped)}
 
 
 def ablation_controllers() -> dict:

@@ -18,7 +18,8 @@ class Reference(AdapterSlave):
     description = (
         "Joint references theta_d, theta_d', theta_d'' (paper Assumption 1): square waves smoothed by "
         "quintic minimum-jerk blends (default 15 deg / 10 deg, 10 s period), or step, or sine; "
-        "optionally input-shaped (ZV, ZVD, EI for one or two modes; off by default)."
+        "input-shaped (ZV, ZVD, EI for one or two modes; default ZVD on the default plant's first "
+        "clamped-hub mode cascaded with ZV on its second)."
     )
     feedthrough = False  # no inputs
     interface = tuple(

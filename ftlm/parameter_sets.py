@@ -79,21 +79,22 @@ def _set(**pairs) -> dict[str, float]:
 _DEADZONE = {"plant.b_r1": 1.0, "plant.b_r2": 1.0, "plant.b_l1": -1.0, "plant.b_l2": -1.0}
 # The law as written (ftlm_controller.variants, variant 0), stated explicitly: a selected set
 # replaces the bound one name by name (docs/ssp.md), so every set must name what the default
-# set (robust-shaped: variant 1, a shaped reference) names.
+# binding (the FMUs' start values: the sampled law, a shaped reference) or another set names.
 _AS_WRITTEN = {"controller.variant": 0, "controller.beta_1": 0.0, "controller.beta_2": 0.0,
                "controller.gamma_1": 0.0, "controller.gamma_2": 0.0}
 
 
 
 def _unshaped_reference() -> dict[str, float]:
-    """The reference's shaper parameters at the FMU's defaults (no shaper), stated explicitly for
-    the same reason as ``_AS_WRITTEN``: the default set (robust-shaped) shapes the reference, and
-    a selected set must switch that off, not inherit it."""
+    """The reference's shaper parameters with both shapers off (the plain command), stated
+    explicitly for the same reason as ``_AS_WRITTEN``: the FMUs' default reference is shaped
+    (ZVD x ZV, ftlm_controller.reference.ReferenceParams), and a selected unshaped set must switch
+    that off, not inherit it. The modes and the EI tolerance stay at their defaults."""
     import dataclasses
 
-    from ftlm_controller.reference import ReferenceParams
+    from ftlm_controller.reference import UNSHAPED, ReferenceParams
 
-    return {f"reference.{f.name}": f.default for f in dataclasses.fields(ReferenceParams)
+    return {f"reference.{f.name}": UNSHAPED.get(f.name, f.default) for f in dataclasses.fields(ReferenceParams)
             if f.name.startswith(("mode1_", "mode2_", "ei_tolerance"))}
 
 

@@ -24,7 +24,8 @@ the limits: T = max(15/8 |A| / max_velocity, sqrt(10/sqrt(3) |A| / max_accelerat
 Default limits are the vendor's (stage 1: 2.35 rad/s, 4.45 rad/s^2; stage 2:
 2 rad/s, 5 rad/s^2). Square waves require T <= period/2.
 
-Input shaping (off by default): each joint's reference can be passed through
+Input shaping (on by default: ZVD on mode 1 cascaded with ZV on mode 2, both joints, at the
+default plant's clamped-hub modes): each joint's reference can be passed through
 an input shaper (Singer & Seering 1990; Singhose et al. 1994) for one or two
 vibration modes, cascaded. A shaper is a sequence of impulses (A_k, t_k) with
 sum A_k = 1; the shaped reference is the sum of time-shifted, weighted copies
@@ -59,7 +60,7 @@ import numpy as np
 
 __all__ = [
     "SQUARE", "STEP", "SINE",
-    "NO_SHAPER", "ZV", "ZVD", "EI", "SHAPER_NAMES", "DEFAULT_PLANT_MODES", "DEFAULT_EI_TOLERANCE",
+    "NO_SHAPER", "ZV", "ZVD", "EI", "SHAPER_NAMES", "UNSHAPED", "DEFAULT_PLANT_MODES", "DEFAULT_EI_TOLERANCE",
     "ReferenceError", "ReferenceParams", "ReferenceGenerator",
     "QUINTIC_PEAK_VELOCITY", "QUINTIC_PEAK_ACCELERATION",
     "quintic_blend", "blend_duration", "evaluate",
@@ -79,6 +80,8 @@ SHAPER_NAMES = {NO_SHAPER: "none", ZV: "ZV", ZVD: "ZVD", EI: "EI"}
 DEFAULT_PLANT_MODES = ((8.291246566906112, 0.02583208753542066),
                        (18.54620708194977, 0.2597287714799151))
 DEFAULT_EI_TOLERANCE = 0.05   # 5 %: Singhose's usual choice
+# the shaper selectors switched off (ReferenceParams.plain, the unshaped parameter sets)
+UNSHAPED = {f"mode{m}_shaper_{j}": NO_SHAPER for m in (1, 2) for j in (1, 2)}
 QUINTIC_PEAK_VELOCITY = 15.0 / 8.0                 # max of 30u^2 - 60u^3 + 30u^4 (u = 1/2)
 QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)  # max of 60u - 180u^2 + 120u^3 (u = (3 - sqrt3)/6)
 
@@ -109,7 +112,13 @@ def blend_duration(amplitude: float, max_velocity: float, max_acceleration: floa
 
 @dataclass(frozen=True)
 class ReferenceParams:
-    """Per-joint reference parameters (defaults: 15 deg / 10 deg square waves, 10 s period)."""
+    """Per-joint reference parameters (defaults: 15 deg / 10 deg square waves, 10 s period, shaped
+    by ZVD on the default plant's first clamped-hub mode cascaded with ZV on its second).
+
+    The shaper is on by default because the FMUs' start values are what every importer runs
+    (most apply no SSP parameter binding): the controllers' default loop is designed and scored
+    on this shaped reference (docs/ssp.md, "Which set FTLM.ssp binds"). ``plain()`` is the same
+    reference with the shapers off."""
 
     waveform_1: int = SQUARE
     waveform_2: int = SQUARE
@@ -127,15 +136,15 @@ class ReferenceParams:
     max_acceleration_2: float = 5.0
     transition_time_1: float = 0.0
     transition_time_2: float = 0.0
-    # input shaping (off by default): per mode m = 1, 2 and joint i
-    mode1_shaper_1: int = NO_SHAPER
-    mode1_shaper_2: int = NO_SHAPER
+    # input shaping (default: ZVD on mode 1 x ZV on mode 2): per mode m = 1, 2 and joint i
+    mode1_shaper_1: int = ZVD
+    mode1_shaper_2: int = ZVD
     mode1_omega_1: float = DEFAULT_PLANT_MODES[0][0]
     mode1_omega_2: float = DEFAULT_PLANT_MODES[0][0]
     mode1_zeta_1: float = DEFAULT_PLANT_MODES[0][1]
     mode1_zeta_2: float = DEFAULT_PLANT_MODES[0][1]
-    mode2_shaper_1: int = NO_SHAPER
-    mode2_shaper_2: int = NO_SHAPER
+    mode2_shaper_1: int = ZV
+    mode2_shaper_2: int = ZV
     mode2_omega_1: float = DEFAULT_PLANT_MODES[1][0]
     mode2_omega_2: float = DEFAULT_PLANT_MODES[1][0]
     mode2_zeta_1: float = DEFAULT_PLANT_MODES[1][1]
@@ -219,6 +228,12 @@ class ReferenceParams:
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)
+
+    @classmethod
+    def plain(cls, **values) -> "ReferenceParams":
+        """The default reference with both shapers off on both joints (the unshaped command),
+        ``values`` on top."""
+        return cls(**{**UNSHAPED, **values})
 
 
 def _joint(t, waveform, A, P, phase, offset, T):

@@ -86,7 +86,7 @@ def psf_table():
 
 def reference_table():
     """The pythonfmu Reference's variables (fmu_src/reference_io.py): same names, order, units,
-    descriptions and defaults (ReferenceParams', with the input shaper off)."""
+    descriptions and defaults (ReferenceParams': the shaped reference, ZVD x ZV)."""
     from fmu_src.reference_io import rows
 
     return list(rows())

@@ -66,7 +66,9 @@ def test_both_systems_run_the_same_default_reference(built_products):
     for name in ("FTLM", "FTLM_PSF"):
         with SSPPackage(built_products[name]) as pkg:
             refs.append({k: p.value for k, p in pkg.parameter_values.items() if k[0] == "reference"})
-    assert refs[0] == refs[1] and refs[0][("reference", "mode1_shaper_1")] == 0
+    assert refs[0] == refs[1]
+    # the Reference's start values: ZVD on the first clamped-hub mode x ZV on the second, both joints
+    assert [refs[0][("reference", f"mode{m}_shaper_{j}")] for m in (1, 2) for j in (1, 2)] == [2, 2, 1, 1]
 
 
 @pytest.mark.parametrize("name", ["FTLM", "FTLM_native_fmi3"])

@@ -112,8 +112,8 @@ def _drive(opened, model, steps, seed, t0=0.0):
 
 
 START_VALUES = {"FTLMPlant": {"m_payload": 0.1, "substeps": 3}, "FTLMPlantNative": {"m_payload": 0.1},
-                "Reference": {"mode1_shaper_1": 2, "waveform_2": 2},
-                "ReferenceNative": {"mode1_shaper_1": 2, "waveform_2": 2},
+                "Reference": {"mode1_shaper_1": 3, "waveform_2": 2},
+                "ReferenceNative": {"mode1_shaper_1": 3, "waveform_2": 2},
                 "FixedTimeController": {"K11_1": 30.0, "barrier_guard": 1},
                 "FixedTimeControllerNative": {"K11_1": 30.0, "barrier_guard": 1}}
 

@@ -11,7 +11,7 @@ import pytest
 from fmpy import read_model_description
 
 from fmu_tools import OpenedFMU, assert_parameter_refused
-from ftlm_controller.reference import DEFAULT_PLANT_MODES, EI, ZV, ZVD, ReferenceParams, shaper_parameters
+from ftlm_controller.reference import DEFAULT_PLANT_MODES, EI, UNSHAPED, ZV, ZVD, ReferenceParams, shaper_parameters
 from test_interop_support import product  # noqa: F401
 
 OUTPUTS = ("theta1_ref", "theta2_ref", "dtheta1_ref", "dtheta2_ref", "ddtheta1_ref", "ddtheta2_ref")
@@ -87,9 +87,9 @@ def test_bit_identical_to_the_python_reference_over_20_s(product, name):
     native = _run(product["ReferenceNative"], SETTINGS[name])
     assert np.all(np.isfinite(native)) and np.abs(native[:, :2]).max() > 0.1
     assert np.array_equal(_bits(native), _bits(python))
-    if name != "defaults":   # the settings do shape: the outputs differ from the unshaped ones
-        unshaped = {k: v for k, v in SETTINGS[name].items() if "_shaper_" not in k}
-        assert not np.array_equal(native, _run(product["ReferenceNative"], unshaped))
+    # every setting shapes (the defaults too: ZVD x ZV): the outputs differ from the plain reference's
+    unshaped = {**{k: v for k, v in SETTINGS[name].items() if "_shaper_" not in k}, **UNSHAPED}
+    assert not np.array_equal(native, _run(product["ReferenceNative"], unshaped))
 
 
 def test_bit_identical_with_a_late_start_and_variable_steps(product):

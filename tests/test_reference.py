@@ -7,11 +7,12 @@ import pytest
 from ftlm_controller import ReferenceError, ReferenceGenerator, ReferenceParams
 from ftlm_controller.reference import QUINTIC_PEAK_ACCELERATION, QUINTIC_PEAK_VELOCITY, quintic_blend
 
+# the plain waveforms (shapers off: ReferenceParams.plain); the shaped ones: test_reference_shaping.py
 CASES = {
-    "square": ReferenceParams(),
-    "square_phase_offset": ReferenceParams(phase_1=1.3, phase_2=-2.0, offset_1=0.1, amplitude_2=-0.2, period_2=4.0),
-    "step": ReferenceParams(waveform_1=1, waveform_2=1, phase_1=0.5, phase_2=2.0),
-    "sine": ReferenceParams(waveform_1=2, waveform_2=2, period_1=3.0, phase_2=0.4, offset_2=0.05),
+    "square": ReferenceParams.plain(),
+    "square_phase_offset": ReferenceParams.plain(phase_1=1.3, phase_2=-2.0, offset_1=0.1, amplitude_2=-0.2, period_2=4.0),
+    "step": ReferenceParams.plain(waveform_1=1, waveform_2=1, phase_1=0.5, phase_2=2.0),
+    "sine": ReferenceParams.plain(waveform_1=2, waveform_2=2, period_1=3.0, phase_2=0.4, offset_2=0.05),
 }
 
 
@@ -65,7 +66,7 @@ def test_step_and_sine_values():
     gen = ReferenceGenerator(CASES["step"])
     assert np.all(gen.evaluate(0.4)[0] == 0.0)
     np.testing.assert_allclose(gen.evaluate(30.0)[0], np.radians([15, 10]))
-    gen = ReferenceGenerator(ReferenceParams(waveform_1=2, amplitude_1=0.2, period_1=4.0, phase_1=1.0))
+    gen = ReferenceGenerator(ReferenceParams.plain(waveform_1=2, amplitude_1=0.2, period_1=4.0, phase_1=1.0))
     p, v, a = gen.evaluate(2.0)
     w = 2 * math.pi / 4
     assert p[0] == pytest.approx(0.2 * math.sin(w)) and v[0] == pytest.approx(0.2 * w * math.cos(w))

@@ -122,8 +122,8 @@ def test_shaped_derivatives_match_finite_differences(name):
 @pytest.mark.parametrize("name", CASES)
 def test_shaped_reference_is_the_weighted_sum_of_shifted_references(name):
     shaped = ReferenceGenerator(CASES[name])
-    plain = ReferenceGenerator(ReferenceParams.from_dict(
-        {k: v for k, v in CASES[name].as_dict().items() if "_shaper_" not in k}))
+    plain = ReferenceGenerator(ReferenceParams.plain(
+        **{k: v for k, v in CASES[name].as_dict().items() if "_shaper_" not in k}))
     assert plain.shapers == (None, None)
     for t in np.linspace(0.0, 12.0, 97):
         for j in (0, 1):
@@ -133,7 +133,7 @@ def test_shaped_reference_is_the_weighted_sum_of_shifted_references(name):
 
 def test_shaped_step_reaches_the_same_final_value_later_within_the_limits():
     base = dict(waveform_1=STEP, waveform_2=STEP, phase_1=0.5, phase_2=0.5)
-    plain = ReferenceGenerator(ReferenceParams(**base))
+    plain = ReferenceGenerator(ReferenceParams.plain(**base))
     shaped = ReferenceGenerator(ReferenceParams(**base, **SHAPED))
     T1, T2 = plain.transition_durations
     delay = shaped.shaper_durations[0]
@@ -154,13 +154,19 @@ def test_shaped_step_reaches_the_same_final_value_later_within_the_limits():
     assert np.all(np.abs(A).max(axis=0) <= np.array([4.45, 5.0]) * (1 + 1e-12))
 
 
-def test_shaping_is_off_by_default():
+def test_the_default_reference_is_shaped_zvd_zv_at_the_default_plants_modes():
     params = ReferenceParams()
-    assert params.shaper(1) is None and params.shaper(2) is None
-    assert ReferenceGenerator().shaper_durations == (0.0, 0.0)
-    # a mode's values alone do nothing while its shaper is off
-    off = ReferenceGenerator(ReferenceParams(mode1_omega_1=3.0, mode2_zeta_2=0.5))
-    on = ReferenceGenerator(ReferenceParams())
+    expected = cascade(shaper_impulses(ZVD, *DEFAULT_PLANT_MODES[0]), shaper_impulses(ZV, *DEFAULT_PLANT_MODES[1]))
+    assert params.shaper(1) == params.shaper(2) == expected
+    assert ReferenceParams(**SHAPED) == params   # the helper's shaper at the default plant's modes
+    delays = ReferenceGenerator().shaper_durations
+    assert delays[0] == delays[1] and 0.9 < delays[0] < 0.95
+    # the plain reference: no shaper, and a mode's values alone do nothing while its shaper is off
+    plain = ReferenceParams.plain()
+    assert plain.shaper(1) is None and plain.shaper(2) is None
+    assert ReferenceGenerator(plain).shaper_durations == (0.0, 0.0)
+    off = ReferenceGenerator(ReferenceParams.plain(mode1_omega_1=3.0, mode2_zeta_2=0.5))
+    on = ReferenceGenerator(plain)
     for t in np.linspace(0, 20, 401):
         assert off.evaluate_scalars(t) == on.evaluate_scalars(t)
 
@@ -186,7 +192,7 @@ def test_shaper_parameters_helper():
     per_joint = shaper_parameters([(5.0, 0.1)], (EI,), joints=(2,), ei_tolerance=0.1)
     assert per_joint == {"mode1_shaper_2": EI, "mode1_omega_2": 5.0, "mode1_zeta_2": 0.1, "mode2_shaper_2": 0,
                          "ei_tolerance_2": 0.1}
-    params = ReferenceParams(**per_joint)
+    params = ReferenceParams.plain(**per_joint)
     assert params.shaper(1) is None and params.shaper(2) == shaper_impulses(EI, 5.0, 0.1, 0.1)
     with pytest.raises(ReferenceError, match="modes"):
         shaper_parameters([])
@@ -275,7 +281,7 @@ def test_shaper_on_the_computed_modes_removes_the_clamped_links_residual_vibrati
     window = slice(2000, 3000)   # 2-3 s: after the blends (0.58 s) and the shaper (0.93 s)
 
     def residual(**shaping):
-        return np.abs(_clamped_deflection(ReferenceGenerator(ReferenceParams(**step, **shaping)), 3.0)[window]).max()
+        return np.abs(_clamped_deflection(ReferenceGenerator(ReferenceParams.plain(**step, **shaping)), 3.0)[window]).max()
 
     unshaped = residual()
     assert unshaped > 1e-3   # rad: the unshaped command leaves the links ringing
@@ -329,7 +335,8 @@ def test_fmu_defaults_are_the_packages(built_fmu):
             assert starts[name] == repr(float(value)) and float(starts[name]) == value, name
         else:
             assert int(starts[name]) == value, name
-    assert int(starts["mode1_shaper_1"]) == NO_SHAPER and float(starts["mode2_omega_2"]) == DEFAULT_PLANT_MODES[1][0]
+    assert int(starts["mode1_shaper_1"]) == ZVD and int(starts["mode2_shaper_2"]) == ZV
+    assert float(starts["mode2_omega_2"]) == DEFAULT_PLANT_MODES[1][0]
 
 
 @pytest.mark.parametrize("name, value", [("mode1_zeta_1", -0.02), ("mode2_zeta_2", 1.0), ("mode1_omega_2", 0.0),

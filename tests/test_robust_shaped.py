@@ -43,8 +43,9 @@ def test_robust_shaped_is_the_law_on_the_composite_output_on_the_shaped_referenc
 
 def test_robust_shaped_is_one_selection_away_and_every_set_undoes_its_shaper(product):
     with SSPPackage(product["FTLM"]) as pkg:
-        assert pkg.default_sets == ["defaults"]   # the FMUs' start values: no shaper
-        assert pkg.parameter_values[("reference", "mode1_shaper_1")].value == 0
+        assert pkg.default_sets == ["defaults"]   # the FMUs' start values: the shaped reference (ZVD x ZV)
+        assert pkg.parameter_values[("reference", "mode1_shaper_1")].value == 2
+        assert pkg.parameter_values[("reference", "mode2_shaper_2")].value == 1
         shaped = pkg.parameter_set_values("robust-shaped")
         assert shaped[("reference", "mode1_shaper_1")].value == 2
         assert set(pkg.parameter_values) >= set(shaped)   # the default names everything a set binds

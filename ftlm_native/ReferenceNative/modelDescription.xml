@@ -112,11 +112,11 @@
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="mode1_shaper_1" valueReference="22" description="input shaper for vibration mode 1: 0 none, 1 ZV, 2 ZVD, 3 EI, joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0"/>
+      <Integer start="2"/>
     </ScalarVariable>
     <!-- index 24 -->
     <ScalarVariable name="mode1_shaper_2" valueReference="23" description="input shaper for vibration mode 1: 0 none, 1 ZV, 2 ZVD, 3 EI, joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0"/>
+      <Integer start="2"/>
     </ScalarVariable>
     <!-- index 25 -->
     <ScalarVariable name="mode1_omega_1" valueReference="24" description="natural frequency of mode 1 (default: the default plant's first clamped-hub mode), joint 1" causality="parameter" variability="fixed" initial="exact">
@@ -136,11 +136,11 @@
     </ScalarVariable>
     <!-- index 29 -->
     <ScalarVariable name="mode2_shaper_1" valueReference="28" description="input shaper for vibration mode 2, cascaded with mode 1's: 0 none, 1 ZV, 2 ZVD, 3 EI, joint 1" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0"/>
+      <Integer start="1"/>
     </ScalarVariable>
     <!-- index 30 -->
     <ScalarVariable name="mode2_shaper_2" valueReference="29" description="input shaper for vibration mode 2, cascaded with mode 1's: 0 none, 1 ZV, 2 ZVD, 3 EI, joint 2" causality="parameter" variability="fixed" initial="exact">
-      <Integer start="0"/>
+      <Integer start="1"/>
     </ScalarVariable>
     <!-- index 31 -->
     <ScalarVariable name="mode2_omega_1" valueReference="30" description="natural frequency of mode 2 (default: the default plant's second clamped-hub mode), joint 1" causality="parameter" variability="fixed" initial="exact">
