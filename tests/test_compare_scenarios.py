@@ -118,3 +118,32 @@ def test_a_run_too_short_for_a_steady_state_reports_it_as_not_applicable(built_p
     assert verdicts["steady-state vibration lower"] == ["n/a", "n/a"]
     assert verdicts["max tracking error lower"] == ["win", "win"]
     assert "not applicable" in document["comparisons"][0]["headline"]
+
+
+def test_the_default_scenario_is_what_every_importer_gets_and_the_command_runs_it_unasked(compared):
+    import argparse
+
+    from ftlm.studies.compare import add_arguments
+    from ftlm.systems import DEFAULT_SET
+
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    assert parser.parse_args([]).scenario == "default"
+    runs = SCENARIOS["default"].runs
+    # no parameter set on the headline pair: each SSP's default binding, the FMUs' start values
+    assert runs["fixed_time_default"].parameter_set is None and runs["psf"].parameter_set is None
+    assert runs["psf_own_loop_shaper"].parameter_set == "shaped-psf-loop"
+    assert runs["fixed_time_as_written"].parameter_set == "shaped"   # the law as written, same reference
+    document = compared("default")
+    controllers = document["controllers"]
+    assert controllers["fixed_time_default"]["parameter_set"] == controllers["psf"]["parameter_set"] == DEFAULT_SET
+    # both default runs are on the one shaped reference (ZVD x ZV: a delay of about 0.93 s)
+    delays = [controllers[r]["shaper_delay_s"] for r in ("fixed_time_default", "psf")]
+    assert delays[0] == delays[1] and 0.9 < delays[0][0] < 0.95
+    pairs = [(c["controller"], c["baseline"]) for c in document["comparisons"]]
+    assert pairs == [("fixed_time_default", "psf"), ("fixed_time_default", "psf_own_loop_shaper"),
+                     ("fixed_time_as_written", "psf")]
+    first = document["comparisons"][0]
+    assert sum(first["counts"][k] for k in ("win", "tie", "loss")) == 2 * 6
+    # the sampled default and the law as written are different loops (the sampling is applied)
+    assert controllers["fixed_time_default"]["torque_peak_Nm"] != controllers["fixed_time_as_written"]["torque_peak_Nm"]

@@ -16,6 +16,11 @@ maybe overrides). The run names say what each is:
   ``psf_clamped_hub_shaper`` / ``fixed_time_as_written_psf_loop_shaper`` on the other shaper;
   the first comparison gives each controller its own loop's shaper, the others the same shaper
   to both;
+* scenario ``default`` (``ftlm compare`` with no ``--scenario``): ``fixed_time_default`` and
+  ``psf`` are FTLM.ssp and FTLM_PSF.ssp with no parameter set (their default binding, the
+  FMUs' start values: what every importer runs), beside ``psf_own_loop_shaper`` (PSF on the
+  shaper of its own loop) and ``fixed_time_as_written`` (the paper's law as written on the same
+  shaped reference);
 * scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (FTLM.ssp's default, the
   clamped-hub shaper).
 
@@ -72,7 +77,7 @@ class Run:
     """One simulation of a scenario: ``ssp`` in the build folder, a parameter set, overrides."""
 
     ssp: str
-    parameter_set: str
+    parameter_set: str | None   # None: the SSP's default binding (the FMUs' start values)
     label: str
     overrides: tuple = ()      # ((component.variable, value), ...) on top of the set
 
@@ -162,7 +167,30 @@ _SHAPED_COMPARISONS = (Comparison("fixed_time_as_written", "psf"),
                        Comparison("fixed_time_as_written_psf_loop_shaper", "psf"))
 
 
+# What every importer runs: FTLM.ssp and FTLM_PSF.ssp with no parameter set, i.e. the SSPs'
+# default binding, the FMUs' own start values (the sampled fixed-time law, implicit with the
+# computation delay, the paper's Section 4.1 gains; PSF with the paper's gains; the default plant;
+# the reference shaped ZVD x ZV at the plant's clamped-hub modes). Beside it: PSF on the shaper of
+# its own closed loop, and the paper's law as written (explicit, no delay) on the same reference.
+_DEFAULT_RUNS = {
+    "fixed_time_default": Run("FTLM.ssp", None, "fixed-time, the FMUs' start values (sampled law: implicit + "
+                                                "computation delay, Sec. 4.1 gains; clamped-hub shaper)"),
+    "psf": Run("FTLM_PSF.ssp", None, "PSF (paper's gains), the FMUs' start values (the same clamped-hub shaper)"),
+    "psf_own_loop_shaper": Run("FTLM_PSF.ssp", "shaped-psf-loop", "PSF (paper's gains), shaper for PSF's own loop"),
+    "fixed_time_as_written": Run("FTLM.ssp", "shaped", "fixed-time as written (paper's gains: explicit, no delay), "
+                                                       "clamped-hub shaper"),
+}
+
 SCENARIOS: dict[str, Scenario] = {
+    "default": Scenario(
+        "what every importer gets (the FMUs' start values, no parameter set) against PSF on the same reference",
+        "compare-default", paper.SIMULATION, _DEFAULT_RUNS,
+        (Comparison("fixed_time_default", "psf", "paper-simulation"),
+         Comparison("fixed_time_default", "psf_own_loop_shaper", "paper-simulation"),
+         Comparison("fixed_time_as_written", "psf", "paper-simulation")),
+        note="No parameter set: each SSP's default binding, the FMUs' start values, which is what fmpy's "
+             "simulate_ssp, Ecos, CoFmuPy and libcosim run without one. The paper's simulation with its "
+             "plain square reference: `ftlm compare --scenario paper-simulation`."),
     "paper-simulation": Scenario(
         "paper Section 4 simulation", "compare", paper.SIMULATION,
         _variant_runs("paper-simulation", "tuned-simulation"),
@@ -273,11 +301,14 @@ def comparison_rows(comparison: "Comparison") -> tuple:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("--scenario", choices=list(SCENARIOS), default="paper-simulation")
+    parser.add_argument("--scenario", choices=list(SCENARIOS), default="default",
+                        help="default: 'default', the FMUs' start values (what every importer runs) against PSF; "
+                             "'paper-simulation': the paper's Section 4 simulation (plain square reference)")
     parser.add_argument("--build-dir", type=Path, default=Path("build"),
                         help="where the FMUs and SSPs are (built there if missing or older than the sources)")
     parser.add_argument("--output-dir", type=Path, default=None,
-                        help="default: results/<the scenario's folder>, e.g. results/compare (paper-simulation)")
+                        help="default: results/<the scenario's folder>: results/compare-default (default), "
+                             "results/compare (paper-simulation)")
     parser.add_argument("--stop-time", type=float, default=None, help="default: the scenario's (20 s for most)")
     parser.add_argument("--step-size", type=float, default=None, help="default: the SSP's (1 ms)")
     parser.add_argument("--quiet", action="store_true")
@@ -306,7 +337,7 @@ def _run(args, out_dir, scenario) -> int:
     for name, spec in scenario.runs.items():
         ssp_path = args.build_dir / spec.ssp
         values = run_values(spec)
-        _say(args, f"running {ssp_path} ({name}: {spec.label}; parameter set {spec.parameter_set}"
+        _say(args, f"running {ssp_path} ({name}: {spec.label}; parameter set {_set_name(spec)}"
                    + (f" + {len(spec.overrides)} overrides" if spec.overrides else "") + ")")
         result = simulate(ssp_path, stop_time=stop_time, step_size=args.step_size,
                           parameter_set=spec.parameter_set, overrides=dict(spec.overrides),
@@ -325,7 +356,7 @@ def _run(args, out_dir, scenario) -> int:
             metrics[name]["barrier_margin_law_min_rad"] = [
                 float(np.min(k_b[j] - np.abs(law_f1[j]))) for j in range(2)]
         metrics[name].update(against_command(values, runs[name], k_b))
-        metrics[name]["parameter_set"] = spec.parameter_set
+        metrics[name]["parameter_set"] = _set_name(spec)
         metrics[name]["overrides"] = {k: v for k, v in spec.overrides}
         metrics[name]["label"] = spec.label
 
@@ -342,7 +373,7 @@ def _run(args, out_dir, scenario) -> int:
     figures = write_figures(runs, out_dir, f" ({args.scenario})",
                             labels={name: spec.label for name, spec in scenario.runs.items()},
                             k_b=k_b_of, deadzone=deadzone_of,
-                            sets={name: spec.parameter_set for name, spec in scenario.runs.items()})
+                            sets={name: _set_name(spec) for name, spec in scenario.runs.items()})
     _say(args, f"wrote {out_dir / 'metrics.json'}, {out_dir / 'metrics.md'} and {len(figures)} figures")
     for c in comparisons:
         _say(args, f"paper's claims, {c['controller']} vs {c['baseline']}: {c['headline']}")
@@ -394,10 +425,25 @@ def against_command(values: dict, run: dict, k_b) -> dict:
 
 
 def run_values(spec: Run) -> dict:
-    """The parameter values of a run as far as our sets know them: the set, then the overrides."""
+    """The parameter values of a run as far as our sets know them: the set, then the overrides
+    (no set: only the overrides; the master reports the default binding it applied)."""
     from ..parameter_sets import PARAMETER_SETS
 
-    return {**PARAMETER_SETS[spec.parameter_set], **dict(spec.overrides)}
+    if spec.parameter_set is not None:
+        return {**PARAMETER_SETS[spec.parameter_set], **dict(spec.overrides)}
+    # no set: the master reports what it applied (the default binding); the barrier k_b is the
+    # fixed-time controller's start value, which also scores a PSF run's hub error (PSF has none)
+    from ftlm_controller.gains import FixedTimeGains
+
+    gains = FixedTimeGains()
+    return {"controller.k_b_1": gains.k_b_1, "controller.k_b_2": gains.k_b_2, **dict(spec.overrides)}
+
+
+def _set_name(spec: Run) -> str:
+    """The set a run selects, or the SSP's default binding (the FMUs' start values) when none."""
+    from ..systems import DEFAULT_SET
+
+    return spec.parameter_set if spec.parameter_set is not None else DEFAULT_SET
 
 
 def unshaped_command(values: dict, time: np.ndarray):

@@ -114,6 +114,32 @@ def render_against_command(record: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
+def render_default(record: dict) -> str:
+    """Markdown: what ``ftlm compare`` (scenario ``default``, the FMUs' start values) measured,
+    against PSF on the same reference and on the shaper of its own loop, and the paper's law as
+    written beside it; every number from the record."""
+    scenario = record["default"]
+    runs = scenario["runs"]
+    m = lambda run, key: runs[run]["metrics"][key]
+    f = lambda pair: " / ".join(f"{v:.3g}" for v in pair)
+    ratio = lambda a, b, key: " / ".join(f"{y / x:.3g}" for x, y in zip(m(a, key), m(b, key)))
+    scored = {(c["controller"], c["baseline"]): _scored(scenario, c)["headline"] for c in scenario["comparisons"]}
+    ft, psf, own, written = "fixed_time_default", "psf", "psf_own_loop_shaper", "fixed_time_as_written"
+    return "\n".join([
+        f"`ftlm compare` (scenario `default`: FTLM.ssp and FTLM_PSF.ssp with no parameter set, the FMUs' start "
+        f"values, 20 s at 1 ms; values link 1 / link 2): the fixed-time law's max tracking error is "
+        f"{f(m(ft, 'tracking_error_max_deg'))} deg against PSF's {f(m(psf, 'tracking_error_max_deg'))} deg on "
+        f"the same shaped reference ({ratio(ft, psf, 'tracking_error_max_deg')} x lower), its max link deflection "
+        f"{f(m(ft, 'vibration_max_deg'))} deg against {f(m(psf, 'vibration_max_deg'))} deg, its peak torque "
+        f"{f(m(ft, 'torque_peak_Nm'))} N m against {f(m(psf, 'torque_peak_Nm'))} N m. The paper's claims: "
+        f"{scored[(ft, psf)]} against PSF on the same reference; {scored[(ft, own)]} against PSF on the shaper "
+        f"of its own loop (max tracking error {f(m(own, 'tracking_error_max_deg'))} deg). The paper's law as "
+        f"written (explicit, no delay: `--parameters shaped`) on the same reference: max tracking error "
+        f"{f(m(written, 'tracking_error_max_deg'))} deg, peak torque {f(m(written, 'torque_peak_Nm'))} N m; "
+        f"{scored[(written, psf)]} against PSF. The shaper delays the reference by "
+        f"{runs[ft]['shaper_delay_s'][0]:.3g} s against the unshaped command."]) + "\n"
+
+
 def sections() -> dict:
     """(document, section name) -> rendered text, from the records."""
     from .generalisation import RECORD, render
@@ -123,6 +149,8 @@ def sections() -> dict:
     claims = render_claims(compare)
     return {("docs/reproduction.md", "claims"): claims,
             ("README.md", "claims"): claims,
+            ("README.md", "default"): render_default(compare),
+            ("docs/ssp.md", "default"): render_default(compare),
             ("docs/reproduction.md", "against-command"): render_against_command(compare),
             ("docs/reproduction.md", "generalisation"): render(generalisation)}
 
@@ -134,7 +162,8 @@ def main(argv=None) -> int:
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if a section is stale")
     parser.add_argument("--scenarios", default=None,
                         help="with --run compare: only these scenarios (comma-separated); the record is then "
-                             "built from every scenario's metrics.json under --results")
+                             "built from every scenario's metrics.json under --results, and keeps the recorded "
+                             "entry of a scenario that has none there")
     parser.add_argument("--build-dir", type=Path, default=ROOT / "build")
     parser.add_argument("--results", type=Path, default=ROOT / "results" / "doc-sections",
                         help="where --run's ftlm compare writes its folders")
@@ -181,15 +210,19 @@ def _rerun(args) -> None:
         if run(ns) != 0:
             raise FtlmError(f"ftlm compare --scenario {name} failed")
         print(f"ftlm doc-sections: ran scenario {name}", flush=True)
-    documents = {}
+    # a scenario not rerun and without a metrics.json under --results keeps its recorded entry
+    recorded = json.loads(COMPARE_RECORD.read_text()) if COMPARE_RECORD.is_file() else {}
+    record = {}
     for name in SCENARIOS:
         path = args.results / name / "metrics.json"
-        if not path.is_file():
+        if path.is_file():
+            record[name] = record_compare({name: json.loads(path.read_text())})[name]
+        elif name in recorded and name not in chosen:
+            record[name] = recorded[name]
+        else:
             raise FtlmError(f"{path}: missing (run {COMMAND} --run compare --scenarios {name})")
-        documents[name] = json.loads(path.read_text())
     COMPARE_RECORD.parent.mkdir(parents=True, exist_ok=True)
-    write_text(COMPARE_RECORD, json.dumps(record_compare(documents), indent=1, allow_nan=False) + "\n",
-               what="compare record")
+    write_text(COMPARE_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="compare record")
 
 
 if __name__ == "__main__":
