@@ -16,10 +16,11 @@ def test_study_writes_the_table_and_the_figure(built_products, tmp_path, capsys)
     out, report = tmp_path / "runs", tmp_path / "doc" / "robustness.md"
     rc = main(["study", "robustness", "--build-dir", str(build), "--output", str(out), "--report", str(report),
                "--configurations", "as-written", "psf", "--couplings", "jacobi", "--step-sizes", "0.002",
-               "--stop-time", "0.5", "--workers", "2", "--quiet"])
+               "--stop-time", "0.5", "--workers", "2", "--importers", "--quiet"])
     assert rc == 0
     rows = {r["configuration"]: r for r in read_rows(out)}
     assert set(rows) == {"as-written", "psf"}
+    assert "importers' own masters" not in report.read_text()   # --importers with no name: none run
     law, psf = rows["as-written"], rows["psf"]
     assert law["status"] == "failed" and law["failure_time_s"] == pytest.approx(0.196)
     assert psf["status"] == "ok" and 0 < margin_share(psf) < 1
@@ -39,8 +40,35 @@ def test_a_configuration_the_ssp_does_not_ship_is_named_not_run(built_products, 
     spec = robustness_spec(built_products["FTLM"].parent, tmp_path)
     runs, missing = robustness_runs(spec, ["psf", "future", "heavier", "shaped"], ["jacobi"], [0.001])
     assert [r.labels["configuration"] for r in runs] == ["psf", "heavier", "shaped"]
-    assert "no-such-set" in missing["future"] and "FTLM.ssp" in missing["future"]
+    # the map runs the native twins where they are built (the same floats, faster)
+    ssp = robustness.map_ssps(built_products["FTLM"].parent)[0].name
+    assert ssp in ("FTLM_native.ssp", "FTLM.ssp")
+    assert "no-such-set" in missing["future"] and ssp in missing["future"]
     assert runs[0].experiment == {"parameter_set": "paper-simulation", "coupling": "jacobi", "step_size": 0.001}
     assert runs[1].overrides == {"plant.m_payload": 0.1} and runs[0].overrides == {}
     assert runs[2].experiment["parameter_set"] == CONFIGURATIONS["shaped"][2] == "shaped"
     assert len({r.run_id for r in runs}) == 3
+
+
+def test_the_default_configurations_and_an_importers_own_clock(built_products, tmp_path):
+    from ftlm.studies.robustness import DEFAULTS
+
+    build = built_products["FTLM"].parent
+    out, report = tmp_path / "runs", tmp_path / "doc" / "robustness.md"
+    rc = main(["study", "robustness", "--build-dir", str(build), "--output", str(out), "--report", str(report),
+               "--configurations", "default", "default-nominal-plus-30", "--couplings", "jacobi",
+               "--step-sizes", "0.001", "--stop-time", "0.5", "--workers", "2", "--importers", "fmpy", "--quiet"])
+    assert rc == 0
+    rows = {r["configuration"]: r for r in read_rows(out)}
+    default, nominal = rows["default"], rows["default-nominal-plus-30"]
+    assert default["parameter_set"] == nominal["parameter_set"] == DEFAULTS   # no set: the start values
+    assert default["status"] == nominal["status"] == "ok"
+    # the barrier is the start values' k_b, and the overrides are applied (another loop)
+    assert 0 < margin_share(default) <= 1 and margin_share(nominal) != margin_share(default)
+    text = report.read_text()
+    assert "## In the importers' own masters (1 ms)" in text
+    label = CONFIGURATIONS["default"][0]
+    assert f"| {label} | {margin_share(default):.2f} | completes |" in text
+    # a configuration with single-value overrides is not given to an importer (it takes a set)
+    section = text.split("## In the importers' own masters", 1)[1].split("## ", 1)[0]
+    assert CONFIGURATIONS["default-nominal-plus-30"][0] not in section

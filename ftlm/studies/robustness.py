@@ -39,12 +39,32 @@ __all__ = ["CONFIGURATIONS", "STEP_SIZES", "COUPLINGS", "robustness_spec", "robu
 #: is shipped). The shaped rows are the input-shaped reference (ZVD + ZV at the plant's
 #: clamped-hub modes, parameter sets shaped, virtual-rig-shaped, paper-decoupled-shaped,
 #: robust-shaped).
+def _nominal_scaled(factor: float) -> dict:
+    """The default controller's nominal hub model (J_n, B_n) off by ``factor`` - 1."""
+    from ftlm_controller.sampled import SampledData
+
+    d = SampledData().as_dict()
+    return {f"controller.{k}": d[k] * factor for k in ("nominal_inertia_1", "nominal_inertia_2",
+                                                        "nominal_damping_1", "nominal_damping_2")}
+
+
+#: the SSPs' default binding: the FMUs' start values (ftlm.systems.DEFAULT_SET)
+DEFAULTS = "defaults"
+
 CONFIGURATIONS = {
+    # what every importer runs: the FMUs' start values (the sampled law, implicit with the
+    # computation delay, on the shaped reference), and the same with one choice undone
+    "default": ("default: the FMUs' start values (implicit + delay, shaped reference)", "FTLM", DEFAULTS, {}),
+    "default-no-delay": ("default without the computation delay (implicit, direct feedthrough)", "FTLM", DEFAULTS,
+                         {"controller.computation_delay": 0}),
+    "default-nominal-minus-30": ("default, nominal model J_n, B_n -30 %", "FTLM", DEFAULTS, _nominal_scaled(0.7)),
+    "default-nominal-plus-30": ("default, nominal model J_n, B_n +30 %", "FTLM", DEFAULTS, _nominal_scaled(1.3)),
+    "psf-default": ("PSF, the FMUs' start values (shaped reference)", "FTLM_PSF", DEFAULTS, {}),
     "as-written": ("law as written (paper-simulation)", "FTLM", "paper-simulation", {}),
     "paper-experiment": ("law as written, Sec. 5.2 gains (paper-experiment)", "FTLM", "paper-experiment", {}),
     "tuned-simulation": ("variant, tuned-simulation", "FTLM", "tuned-simulation", {}),
     "robust-simulation": ("variant, robust-simulation", "FTLM", "robust-simulation", {}),
-    "robust-shaped": ("variant, shaped reference, robust-shaped (FTLM.ssp's default)", "FTLM", "robust-shaped", {}),
+    "robust-shaped": ("variant, shaped reference, robust-shaped", "FTLM", "robust-shaped", {}),
     "shaped": ("law as written, shaped reference (shaped)", "FTLM", "shaped", {}),
     "paper-decoupled": ("law as written, decoupled link 2 (paper-decoupled)", "FTLM", "paper-decoupled", {}),
     "paper-decoupled-shaped": ("law as written, decoupled, shaped (paper-decoupled-shaped)", "FTLM",
@@ -73,11 +93,25 @@ def _ssp_sets(path: Path) -> set[str]:
         return set(pkg.available_sets)
 
 
+def map_ssps(build_dir: Path) -> list[Path]:
+    """The SSPs the map runs: the all-native twins FTLM_native.ssp and FTLM_PSF_native.ssp where
+    both are built (the same floats as the pythonfmu SSPs, tests/test_out_of_the_box.py and
+    tests/test_native_system.py, in a fraction of the time), else FTLM.ssp and FTLM_PSF.ssp."""
+    native = [Path(build_dir) / "FTLM_native.ssp", Path(build_dir) / "FTLM_PSF_native.ssp"]
+    return native if all(p.is_file() for p in native) else [Path(build_dir) / "FTLM.ssp",
+                                                            Path(build_dir) / "FTLM_PSF.ssp"]
+
+
+def _stem(path: Path) -> str:
+    """The configuration's SSP stem (FTLM, FTLM_PSF) of a map SSP, native twin or not."""
+    return Path(path).stem.removesuffix("_native")
+
+
 def robustness_spec(build_dir: Path, output: Path, stop_time: float = 20.0):
     from ftlm_batch.spec import SweepSpec
 
-    spec = SweepSpec(source="study robustness", ssps=[Path(build_dir) / "FTLM.ssp", Path(build_dir) / "FTLM_PSF.ssp"],
-                     stop_time=float(stop_time), output=Path(output))
+    spec = SweepSpec(source="study robustness", ssps=map_ssps(build_dir), stop_time=float(stop_time),
+                     output=Path(output))
     spec.label_keys = LABEL_KEYS
     return spec
 
@@ -86,7 +120,7 @@ def robustness_runs(spec, configurations=tuple(CONFIGURATIONS), couplings=COUPLI
     """(runs, {configuration key: why it was left out})."""
     from ftlm_batch.spec import RunSpec, run_id
 
-    ssps = {p.stem: p for p in spec.ssps}
+    ssps = {_stem(p): p for p in spec.ssps}
     shipped = {stem: _ssp_sets(path) for stem, path in ssps.items()}
     runs, missing = [], {}
     for gi, key in enumerate(configurations):
@@ -107,10 +141,19 @@ def robustness_runs(spec, configurations=tuple(CONFIGURATIONS), couplings=COUPLI
 
 
 # -- the report ----------------------------------------------------------------------------------
-def _k_b(parameter_set):
+def known_sets() -> dict:
+    """Our parameter sets, and the default binding's barrier (the fixed-time controller's start
+    values k_b, which also score PSF's hub error), for the barrier margins."""
+    from ftlm_controller.gains import FixedTimeGains
+
     from ..parameter_sets import PARAMETER_SETS
 
-    values = PARAMETER_SETS.get(parameter_set, {})
+    gains = FixedTimeGains()
+    return {**PARAMETER_SETS, DEFAULTS: {"controller.k_b_1": gains.k_b_1, "controller.k_b_2": gains.k_b_2}}
+
+
+def _k_b(parameter_set):
+    values = known_sets().get(parameter_set, {})
     return [values.get(f"controller.k_b_{j}", math.nan) for j in (1, 2)]
 
 
@@ -207,7 +250,7 @@ def write_figure(rows, configurations, couplings, step_sizes, path: Path, inputs
     if image is not None:
         bar = fig.colorbar(image, ax=fig.axes, shrink=0.8)
         bar.set_label("barrier margin min_t (k_b - |f1|) / k_b, worse joint (dark red: failed)", fontsize=8)
-    fig.suptitle("Robustness map: 20 s on the paper's reference", fontsize=11)
+    fig.suptitle("Robustness map: 20 s on the paper's reference (shaped where the row says)", fontsize=11)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with replacing(path, inputs, "study figure") as tmp:
@@ -215,8 +258,72 @@ def write_figure(rows, configurations, couplings, step_sizes, path: Path, inputs
     return path
 
 
+#: the importers whose own masters (and clocks) the report runs each configuration in, at 1 ms
+IMPORTER_CLOCKS = ("fmpy", "ecos")
+IMPORTER_STEP = 1e-3
+
+
+def importer_cells(build_dir: Path, configurations, importers=IMPORTER_CLOCKS, stop: float = 20.0,
+                   h: float = IMPORTER_STEP, log=lambda _m: None) -> dict:
+    """{(configuration, importer): interop cell} (ftlm.studies.interop_matrix.run_cell): each
+    configuration without single-value overrides (an importer is given a parameter set, not
+    values) in each importer's own master, on the native twin of its SSP where it is built (the
+    same floats as the pythonfmu one, in a fraction of the time)."""
+    from . import interop_matrix as im
+
+    cells = {}
+    for key in configurations:
+        _label, stem, parameter_set, overrides = CONFIGURATIONS[key]
+        if overrides:
+            continue
+        native = Path(build_dir) / f"{stem}_native.ssp"
+        ssp = native if native.is_file() else Path(build_dir) / f"{stem}.ssp"
+        for importer in importers:
+            log(f"{key} in {importer} ({ssp.name}, {h * 1e3:g} ms)")
+            cells[(key, importer)] = im.run_cell(importer, ssp, parameter_set, DEFAULTS, stop=stop, h=h)
+    return cells
+
+
+def importer_outcome(cell, h: float, stop: float) -> str:
+    """"completes", or where the importer's run stopped (markdown)."""
+    if cell is None:
+        return "-"
+    t = cell.get("time")
+    end = (cell.get("end") or {}).values()
+    if cell["status"] == "completes":
+        if isinstance(t, float) and t >= stop - 0.5 * h and all(math.isfinite(v) for v in end):
+            return "completes"
+        # an importer that steps on past a refused step (Ecos) ends early or with a non-finite
+        # state: a failure, whatever the cell's status says
+        return f"**fails**: state not finite by t = {t:.4g} s" if isinstance(t, float) else "**fails**"
+    return f"**fails** at {t:.4g} s" if isinstance(t, float) and t > 0 else f"**{cell['status']}**"
+
+
+def _importer_section(cells: dict, configurations, importers, h: float, stop: float) -> list[str]:
+    if not cells:
+        return []
+    text = lambda cell: importer_outcome(cell, h, stop)
+
+    md = [f"## In the importers' own masters ({_ms(h)})", "",
+          "The map above is our master; another importer steps the same SSP with its own clock and",
+          "initialization. fmpy's simulate_ssp adds its time up in floats (t + h + h ...), so the reference",
+          "it samples rounds differently from k h, and a loop near its limit fails elsewhere or not at",
+          "all. Each configuration without single-value overrides (an importer takes a parameter set), run",
+          "as `ftlm study interop` runs a cell (ftlm/studies/interop_matrix.py: no set named for the",
+          "default; on the native twin of the SSP where built, the same floats); the Jacobi column of the",
+          "map is ours and libcosim's (bit for bit).", "",
+          "| configuration | ours, jacobi (map) | " + " | ".join(importers) + " |",
+          "|---|---|" + "---|" * len(importers)]
+    for key in configurations:
+        if not any((key, i) in cells for i in importers):
+            continue
+        md.append(f"| {CONFIGURATIONS[key][0]} | {{jacobi:{key}}} | "
+                  + " | ".join(text(cells.get((key, i))) for i in importers) + " |")
+    return md + [""]
+
+
 def write_report(rows, spec, configurations, couplings, step_sizes, missing: dict, report: Path,
-                 command: str) -> dict:
+                 command: str, cells: dict | None = None, importers=IMPORTER_CLOCKS) -> dict:
     report = Path(report)
     inputs = list(spec.ssps)
     figure = write_figure(rows, configurations, couplings, step_sizes,
@@ -228,11 +335,13 @@ def write_report(rows, spec, configurations, couplings, step_sizes, missing: dic
         "# Robustness map: coupling and step size",
         "",
         f"Generated by `{command}` ({len(rows)} runs of {spec.stop_time:g} s on the paper's reference,",
-        "15 / 10 deg square waves, 10 s period; results in `" + spec.output.as_posix() + "/runs.csv`).",
+        "15 / 10 deg square waves, 10 s period, input-shaped where the configuration says so; results in `"
+        + spec.output.as_posix() + "/runs.csv`).",
         "Do not edit by hand: rerun the command.",
         "",
         "The paper proves its law in continuous time; a co-simulation samples it. Each configuration",
-        "runs on its SSP (`FTLM.ssp`, `FTLM_PSF.ssp`) through the master under both couplings: Gauss-Seidel",
+        f"runs on its SSP (`{'`, `'.join(p.name for p in spec.ssps)}`) through the master under both couplings: "
+        "Gauss-Seidel",
         "(`ftlm run`'s default: the torque at t_k from the plant's outputs at t_k) and Jacobi",
         "(`--coupling jacobi`: outputs exchanged after the step, the controller sees the plant one step late;",
         "bit-identical to libcosim, and to fmpy's simulate_ssp up to its clock's rounding, see",
@@ -250,6 +359,12 @@ def write_report(rows, spec, configurations, couplings, step_sizes, missing: dic
         "## Headline",
         "",
     ]
+    for key in keys:   # the headline also names where the importers' own masters complete
+        outcomes = [f"{imp}: {importer_outcome(cells[(key, imp)], IMPORTER_STEP, spec.stop_time).replace('**', '')}"
+                    for imp in importers if (key, imp) in (cells or {})]
+        for i, line in enumerate(lines_head):
+            if outcomes and line.startswith(f"{CONFIGURATIONS[key][0]}: "):
+                lines_head[i] += f"; in their own masters at {_ms(IMPORTER_STEP)}: " + ", ".join(outcomes)
     md += [f"* {line}" for line in lines_head]
     for key, why in missing.items():
         md.append(f"* {CONFIGURATIONS[key][0]}: not run ({why}).")
@@ -257,6 +372,12 @@ def write_report(rows, spec, configurations, couplings, step_sizes, missing: dic
     if sentence:
         md += ["", sentence]
     md += ["", "![robustness map](figures/robustness_margin.png)", ""]
+    clock_lines = _importer_section(cells or {}, keys, importers, IMPORTER_STEP, spec.stop_time)
+    for i, line in enumerate(clock_lines):   # the map's own Jacobi cell at the importers' step
+        for key in keys:
+            line = line.replace(f"{{jacobi:{key}}}", _cell(by.get((key, "jacobi", IMPORTER_STEP))))
+        clock_lines[i] = line
+    md += clock_lines
     for coupling in couplings:
         md += [f"## Margin share, {coupling} coupling", "",
                "| configuration | " + " | ".join(_ms(h) for h in step_sizes) + " |",
@@ -334,13 +455,15 @@ def add_arguments(p, positional: bool = True) -> None:
     p.add_argument("--workers", type=int, default=None)
     p.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     p.add_argument("--timeout", type=float, default=None, help="seconds per run")
+    p.add_argument("--importers", nargs="*", default=list(IMPORTER_CLOCKS), choices=["fmpy", "ecos", "libcosim",
+                                                                                  "cofmupy"],
+                   help="also run each configuration (without overrides) in these importers' own masters at 1 ms "
+                        "(default: fmpy ecos; none: --importers with no name)")
     p.add_argument("--quiet", action="store_true")
 
 
 def run(args) -> int:
     from ftlm_batch.sweep import run_sweep
-
-    from ..parameter_sets import PARAMETER_SETS
 
     def say(text):
         if not args.quiet:
@@ -354,7 +477,7 @@ def run(args) -> int:
 
     check_numbers(start_time=0.0, stop_time=args.stop_time, step_sizes=args.step_sizes, workers=args.workers,
                   timeout=args.timeout, values_per_step=RECORDED_COLUMNS, output_format="memory", force=None)
-    ssps = [args.build_dir / "FTLM.ssp", args.build_dir / "FTLM_PSF.ssp"]
+    ssps = map_ssps(args.build_dir)
     report_path = args.report or args.output / "robustness.md"
     inputs = [*ssps, args.build_dir]
     check_folder(args.output, inputs, "study results")
@@ -372,13 +495,18 @@ def run(args) -> int:
         raise FtlmError("study robustness: no configuration to run (" + "; ".join(missing.values()) + ")")
     extra_keys = sorted({k for r in runs for k in r.overrides})
     report = run_sweep(spec, runs, workers=args.workers, scheduler=args.scheduler, timeout=args.timeout,
-                       quiet=args.quiet, parameter_sets=PARAMETER_SETS, extra_keys=extra_keys)
+                       quiet=args.quiet, parameter_sets=known_sets(), extra_keys=extra_keys)
     say(str(report))
     command = "ftlm study robustness" + ("" if args.report is None else f" --report {args.report.as_posix()}")
     if args.stop_time != 20.0:
         command += f" --stop-time {args.stop_time:g}"
+    importers = list(args.importers)
+    cells = importer_cells(args.build_dir, [k for k in args.configurations if k not in missing], importers,
+                           args.stop_time, log=say) if importers else {}
+    if importers != list(IMPORTER_CLOCKS):
+        command += " --importers" + "".join(f" {i}" for i in importers)
     out = write_report(report.rows, spec, [k for k in args.configurations], args.couplings, step_sizes, missing,
-                       report_path, command)
+                       report_path, command, cells, importers)
     for line in out["headline"]:
         say(line)
     say(f"wrote {out['report']}, {out['figure']}, {report.summary_path}")
