@@ -21,8 +21,8 @@ maybe overrides). The run names say what each is:
   FMUs' start values: what every importer runs), beside ``psf_own_loop_shaper`` (PSF on the
   shaper of its own loop) and ``fixed_time_as_written`` (the paper's law as written on the same
   shaped reference);
-* scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (FTLM.ssp's default, the
-  clamped-hub shaper).
+* scenario ``robust-shaped``: ``fixed_time`` is ``robust-shaped`` (the composite-output set tuned to
+  survive Jacobi coupling, on the clamped-hub shaper).
 
 Each scenario's ``comparisons`` pit a run against a baseline run. Every comparison scores the
 same rows: the paper's claims (ftlm_analysis.claims.PAPER_CLAIMS: Sec. 4.2 max tracking error
@@ -221,8 +221,8 @@ SCENARIOS: dict[str, Scenario] = {
         "compare-virtual-rig-shaped", paper.EXPERIMENT,
         _shaped_runs("virtual-rig-shaped", "virtual-rig-shaped-psf-loop"), _SHAPED_COMPARISONS),
     "robust-shaped": Scenario(
-        "paper Section 4 simulation, the fixed-time set that works in every importer (robust-shaped, FTLM.ssp's "
-        "default) against PSF, both on the input-shaped reference", "compare-robust-shaped",
+        "paper Section 4 simulation, the composite-output set tuned to survive every importer's coupling "
+        "(robust-shaped) against PSF, both on the input-shaped reference", "compare-robust-shaped",
         paper.SIMULATION,
         {**_shaped_runs("shaped", "shaped-psf-loop"),
          "fixed_time": Run("FTLM.ssp", "robust-shaped",
