@@ -88,9 +88,10 @@ def make_controllers(values: dict):
 
 
 def metrics_of(controller, values: dict, k_b, stop: float, step: float = 1e-3) -> dict:
-    from ftlm_controller import ReferenceGenerator
+    from ftlm_controller import ReferenceGenerator, ReferenceParams
 
-    out = simulate(controller, make_plant(values), ReferenceGenerator(), stop, step)
+    # the rig's tuning reference: the plain square wave (the FMUs' default is now shaped)
+    out = simulate(controller, make_plant(values), ReferenceGenerator(ReferenceParams.plain()), stop, step)
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
     return run_metrics(out["time"], pair("theta{}"), pair("theta{}_ref"), pair("dtheta{}_ref"),
                        pair("alpha{}"), pair("tau{}"), k_b=k_b)
@@ -175,7 +176,7 @@ def main(argv=None) -> int:
 
 
 def _window(args) -> int:
-    from ftlm_controller import ReferenceGenerator
+    from ftlm_controller import ReferenceGenerator, ReferenceParams
 
     values = parameter_set("virtual-rig" if args.set == "psf" else args.set)
     for name in ("Gamma_2", "Gamma_tau_2"):
@@ -192,7 +193,7 @@ def _window(args) -> int:
         return tau
 
     ft.compute = recording
-    out = simulate(ft, make_plant(values), ReferenceGenerator(), args.stop or 10.0, 1e-3)
+    out = simulate(ft, make_plant(values), ReferenceGenerator(ReferenceParams.plain()), args.stop or 10.0, 1e-3)
     network = np.array(network, dtype=float)
     window = (out["time"] >= 8.0) & (out["time"] <= 10.0)
     limits = (values["plant.tau_max1"], values["plant.tau_max2"])

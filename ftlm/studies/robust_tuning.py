@@ -130,7 +130,10 @@ def run_case(values: dict, controller: str, reference: dict, stop: float, coupli
     law = ft if controller == "ft" else psf
     plant = make_plant(values)
     try:
-        out = simulate(law, plant, ReferenceGenerator(ReferenceParams(**reference)), stop, step, coupling=coupling)
+        # what ``reference`` does not state is the plain square wave, as the sets were tuned on (the
+        # FMUs' default reference is shaped)
+        out = simulate(law, plant, ReferenceGenerator(ReferenceParams.plain(**reference)), stop, step,
+                       coupling=coupling)
     except (ValueError, FloatingPointError):   # BarrierViolation is a ValueError; so is a non-finite torque
         return {"failed_at": plant.time}
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
