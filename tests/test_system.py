@@ -9,7 +9,7 @@ from fmpy.util import read_csv
 from ftlm_analysis import closed_loop
 from ftlm_controller import FixedTimeController, PSFController
 from ftlm_controller.gains import FixedTimeGains, PSFGains
-from ftlm_controller.reference import ReferenceGenerator
+from ftlm_controller.reference import ReferenceGenerator, ReferenceParams
 from ftlm_plant import Plant
 from ftlm.cli import main
 from ftlm_cosim.master import simulate
@@ -38,11 +38,12 @@ def test_every_file_in_the_ssp_validates(built_products, system):
 ])
 def test_master_reproduces_the_in_process_loop_bit_for_bit(built_products, system, law):
     stop, step = 1.0, 1e-3
-    # paper-simulation = the FMUs' defaults = the packages' default binding (generated from them)
+    # paper-simulation: the law as written (explicit, no delay) on the plain square reference, which is
+    # the in-process law with the paper's gains on ReferenceParams.plain()
     result = simulate(built_products[system], stop_time=stop, step_size=step, progress=False,
                       parameter_set="paper-simulation")
     columns = {name: i for i, name in enumerate(result.columns)}
-    expected = closed_loop.simulate(law(), Plant(), ReferenceGenerator(), stop, step)
+    expected = closed_loop.simulate(law(), Plant(), ReferenceGenerator(ReferenceParams.plain()), stop, step)
     assert np.array_equal(result.data[:, columns["time"]], expected["time"])
     pairs = {"plant.theta1": "theta1", "plant.theta2": "theta2", "plant.dtheta2": "dtheta2",
              "plant.alpha1": "alpha1", "plant.dalpha2": "dalpha2", "plant.tau1_applied": "tau1_applied",
@@ -70,7 +71,7 @@ def test_master_jacobi_coupling_reproduces_the_in_process_jacobi_loop(built_prod
         ft, psf, _ = make_controllers(values)
         return ft if system == "FTLM" else psf
 
-    expected = closed_loop.simulate(law(), make_plant(values), ReferenceGenerator(), stop, step, coupling="jacobi")
+    expected = closed_loop.simulate(law(), make_plant(values), ReferenceGenerator(ReferenceParams.plain()), stop, step, coupling="jacobi")
     assert np.array_equal(result.data[:, columns["time"]], expected["time"])
     pairs = {"plant.theta1_true": "theta1", "plant.theta2_true": "theta2", "plant.alpha2_true": "alpha2",
              "plant.dtheta2": "dtheta2" if parameter_set != "tuned-virtual-rig" else None,
@@ -80,7 +81,7 @@ def test_master_jacobi_coupling_reproduces_the_in_process_jacobi_loop(built_prod
         if signal is not None:
             assert np.array_equal(result.data[:, columns[column]], expected[signal]), column
     # ... and the delay is real: Gauss-Seidel gives other floats
-    gauss_seidel = closed_loop.simulate(law(), make_plant(values), ReferenceGenerator(), stop, step)
+    gauss_seidel = closed_loop.simulate(law(), make_plant(values), ReferenceGenerator(ReferenceParams.plain()), stop, step)
     assert not np.array_equal(gauss_seidel["tau1"], expected["tau1"])
 
 
@@ -89,7 +90,7 @@ def test_the_in_process_jacobi_loop_fails_at_the_masters_step(built_products):
 
     plant = Plant()
     with pytest.raises(BarrierViolation, match="joint 2"):
-        closed_loop.simulate(FixedTimeController(FixedTimeGains()), plant, ReferenceGenerator(), 1.0, 2e-3,
+        closed_loop.simulate(FixedTimeController(FixedTimeGains()), plant, ReferenceGenerator(ReferenceParams.plain()), 1.0, 2e-3,
                              coupling="jacobi")
     with pytest.raises(Exception, match=f"fmi2DoStep returned discard at t = {plant.time:.9g} s"):
         simulate(built_products["FTLM"], stop_time=1.0, step_size=2e-3, parameter_set="paper-simulation",
@@ -135,17 +136,19 @@ def test_info_lists_components_and_parameter_sets(built_products, capsys):
 def test_compare_writes_metrics_and_figures(built_products, tmp_path):
     build_dir = built_products["FTLM"].parent
     out = tmp_path / "compare"
+    # 5 s: the shaped reference's first transition ends near 1.5 s, so every steady-state window
+    # (up to 4 s before the end) has something to measure
     assert main(["compare", "--build-dir", str(build_dir), "--output-dir", str(out),
-                 "--stop-time", "1.0", "--quiet"]) == 0
+                 "--stop-time", "5.0", "--quiet"]) == 0
     document = json.loads((out / "metrics.json").read_text())
-    assert document["scenario"] == "paper-simulation"
+    assert document["scenario"] == "default"   # no --scenario: what every importer gets
     required = ["tracking_error_max_deg", "tracking_error_peak_to_peak_deg", "tracking_error_steady_state_deg",
                 "vibration_max_deg", "vibration_peak_to_peak_deg", "vibration_steady_state_deg",
                 "torque_peak_Nm", "barrier_margin_min_rad"]
-    for controller in ("fixed_time", "psf"):
+    for controller in ("fixed_time_default", "psf"):
         for key in required:
             values = document["controllers"][controller][key]
             assert len(values) == 2 and all(isinstance(v, float) for v in values), (controller, key)
     for name in ("fig3_tracking.png", "fig4_vibration.png", "fig5_tracking_error.png", "fig6_control_input.png",
-                 "fixed_time.csv", "psf.csv", "metrics.md"):
+                 "fixed_time_default.csv", "psf.csv", "metrics.md"):
         assert (out / name).stat().st_size > 0, name
