@@ -27,7 +27,9 @@ STYLE = {"fixed_time": dict(color="tab:red", label="fixed-time + deflection feed
          "psf_clamped_hub_shaper": dict(color="tab:olive", label="PSF, clamped-hub shaper", linestyle="--"),
          "psf_shaped_clamped_hub": dict(color="tab:olive", label="PSF, clamped-hub shaper", linestyle="--"),
          "fixed_time_as_written_psf_loop_shaper": dict(color="tab:brown", label="fixed-time (as written), "
-                                                       "PSF-loop shaper", linestyle="-.")}
+                                                       "PSF-loop shaper", linestyle="-."),
+         "fixed_time_default": dict(color="tab:red", label="fixed-time, the FMUs' start values (sampled)"),
+         "psf_own_loop_shaper": dict(color="tab:purple", label="PSF, shaper for its own loop", linestyle=":")}
 
 
 def _series(run: dict, what: str) -> np.ndarray:

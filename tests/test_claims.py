@@ -130,11 +130,11 @@ def test_the_fixed_time_law_rings_at_the_clamped_hub_mode_so_its_shaper_is_the_c
     # identified from a 10 s in-process run of the law as written (paper-simulation, unshaped)
     from ftlm.studies.rig_study import make_controllers, make_plant
     from ftlm_analysis.closed_loop import simulate
-    from ftlm_controller.reference import ReferenceGenerator
+    from ftlm_controller.reference import ReferenceGenerator, ReferenceParams
 
     values = PARAMETER_SETS["paper-simulation"]
     ft, _, _ = make_controllers(values)
-    out = simulate(ft, make_plant(values), ReferenceGenerator(), 10.0, 1e-3)
+    out = simulate(ft, make_plant(values), ReferenceGenerator(ReferenceParams.plain()), 10.0, 1e-3)   # unshaped
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
     found = identified_modes(out["time"], pair("alpha{}"), pair("dtheta{}_ref"))
     first_clamped = clamped_hub_modes(plant_parameters(values))[0]
