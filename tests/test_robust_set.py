@@ -33,7 +33,9 @@ def test_ftlm_ssp_ships_robust_simulation_as_a_variant(product):
         values = pkg.parameter_set_values("robust-simulation")
         assert values[("controller", "variant")].value == 1
         assert values[("reference", "mode1_shaper_1")].value == 0   # the plain reference
-        assert set(pkg.parameter_values) <= set(values)   # selecting it resets every bound name
+        # the default binding (the FMUs' start values) names every name a set binds, so an importer
+        # that applies only the default binding has a value for each of the set's names
+        assert set(values) <= set(pkg.parameter_values)
 
 
 # the targets it misses (see the module docstring); any other miss fails the test

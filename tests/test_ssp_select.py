@@ -54,10 +54,16 @@ def test_the_selected_default_runs_like_the_set_by_name_in_ours_and_in_libcosim(
 
 
 def test_a_set_without_non_real_changes_loses_nothing_in_cofmupy(built_products):
-    assert values_only_reals_lose(built_products["FTLM"], "paper-experiment") == []
-    assert [n for n, _v, _s in values_only_reals_lose(built_products["FTLM"], "robust-shaped")] == [
-        "controller.variant", "reference.mode1_shaper_1", "reference.mode1_shaper_2",
-        "reference.mode2_shaper_1", "reference.mode2_shaper_2"]
+    # the default binding is the start values: an importer that sets Reals only loses nothing
+    assert values_only_reals_lose(built_products["FTLM"], "defaults") == []
+    # every paper set selects the law as written (Integer switches off the start values), so a
+    # Reals-only importer runs the sampled-data law instead, and the plain sets keep the shaper
+    sampled = ["controller.computation_delay", "controller.discretisation_1", "controller.discretisation_2"]
+    assert [n for n, _v, _s in values_only_reals_lose(built_products["FTLM"], "shaped")] == sampled
+    assert [n for n, _v, _s in values_only_reals_lose(built_products["FTLM"], "robust-shaped")] == \
+        sampled + ["controller.variant"]
+    assert [n for n, _v, _s in values_only_reals_lose(built_products["FTLM"], "paper-experiment")] == sampled + [
+        "reference.mode1_shaper_1", "reference.mode1_shaper_2", "reference.mode2_shaper_1", "reference.mode2_shaper_2"]
 
 
 @pytest.mark.parametrize("case", ["input", "unknown", "missing"])
