@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from ftlm_analysis import closed_loop
-from ftlm_controller import FixedTimeGains, ReferenceGenerator, SampledData
+from ftlm_controller import FixedTimeGains, ReferenceGenerator, ReferenceParams, SampledData
 from ftlm_controller.variants import make_fixed_time
 from ftlm_cosim.master import simulate
 from ftlm_plant import Plant
@@ -43,7 +43,7 @@ def test_master_reproduces_the_in_process_sampled_loop_bit_for_bit(built_product
     overrides = {f"controller.{k}": v for k, v in sampling.as_dict().items()}
     result, cols = _run(built_products["FTLM"], 1.0, 1e-3, overrides, "gauss-seidel")
     expected = closed_loop.simulate(make_fixed_time(FixedTimeGains(), sampling=sampling), Plant(),
-                                    ReferenceGenerator(), 1.0, 1e-3)
+                                    ReferenceGenerator(ReferenceParams.plain()), 1.0, 1e-3)
     for column, signal in (("controller.tau1", "tau1"), ("controller.tau2", "tau2"),
                            ("plant.theta2", "theta2")):
         assert np.array_equal(result.data[:, cols[column]], expected[signal]), column

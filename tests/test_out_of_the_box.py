@@ -10,7 +10,8 @@ and the end state (angles, deflections, torque) must be the same everywhere:
   against the pythonfmu one (bit-identical twins);
 * within 1e-12 between our two couplings for the fixed-time default: the computation delay makes
   the controller's output at t_k independent of the plant's output at t_k, so both couplings
-  compute one loop, but not bit for bit (measured 1e-17 rad, 1e-14 N m after 20 s); PSF has
+  compute one loop, but at 1 ms not bit for bit (measured 1e-17 rad, 1e-14 N m after 20 s; at a
+  power-of-two step they are, tests/test_fmu_sampled.py, so it is rounding such a step avoids); PSF has
   direct feedthrough, so there the two couplings are two loops a one-step delay apart;
 * within 1e-9 rad in fmpy's simulate_ssp, which adds its time up in floats (t_k + h + h ...), so
   the reference it samples differs from ours in the last bits; the loop is stable, so the
@@ -123,9 +124,9 @@ def test_the_default_runs_20_s_without_a_parameter_set_in_every_importer(runs, s
         # two loops, the one-step delay apart; each completes, and the Jacobi importers match Jacobi
         assert 0.0 < np.abs(ends["ours"] - jacobi).max() < 0.1
     else:
-        # the computation delay: both couplings compute one loop, the same to rounding (measured:
-        # 1e-17 rad and 1e-14 N m apart after 20 s, not bit for bit: the two couplings do not yet
-        # do the same operations in the same order somewhere in the loop)
+        # the computation delay: both couplings compute one loop, the same to rounding (measured at
+        # 1 and 2 ms: 1e-17 rad and 1e-14 N m apart after 20 s; bit for bit at a power-of-two step,
+        # tests/test_fmu_sampled.py)
         assert np.abs(ends["ours"] - jacobi).max() < 1e-12, ends["ours"] - jacobi
     if "libcosim" in ends:   # integer nanoseconds: the same t_k = k h as ours
         assert np.array_equal(ends["libcosim"], jacobi), ends["libcosim"] - jacobi

@@ -13,7 +13,7 @@ import pytest
 from ftlm_analysis.closed_loop import simulate
 from ftlm.studies.compare import evaluate_targets
 from ftlm_analysis.metrics import WINDOWS_S, run_metrics
-from ftlm_controller import FixedTimeGains, PSFController, PSFGains, ReferenceGenerator
+from ftlm_controller import FixedTimeGains, PSFController, PSFGains, ReferenceGenerator, ReferenceParams
 from ftlm_controller.variants import make_fixed_time
 from ftlm_plant import Plant
 from ftlm_plant.parameters import parameters_from_dict
@@ -34,7 +34,7 @@ def _plant(name):
 
 
 def _metrics(controller, plant, k_b, stop=5.0):
-    out = simulate(controller, plant, ReferenceGenerator(), stop, 1e-3)
+    out = simulate(controller, plant, ReferenceGenerator(ReferenceParams.plain()), stop, 1e-3)
     pair = lambda f: np.vstack([out[f.format(1)], out[f.format(2)]])
     return run_metrics(out["time"], pair("theta{}"), pair("theta{}_ref"), pair("dtheta{}_ref"),
                        pair("alpha{}"), pair("tau{}"), k_b=k_b)
