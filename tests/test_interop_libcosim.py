@@ -21,7 +21,7 @@ from ftlm import systems
 from ftlm.interop import run_fmpy_ssp, run_libcosim, to_nanoseconds
 from ftlm_cosim.master import simulate
 from ftlm_io.errors import FtlmError
-from ftlm.parameter_sets import PAPER_SIMULATION, PARAMETER_SETS
+from ftlm.parameter_sets import PAPER_SIMULATION, PARAMETER_SETS, SSP_PARAMETER_SETS
 from ssp.package import SSPPackage
 from ssp.writer import build_ssp
 from test_interop_support import ANGLES, max_angle_difference, product  # noqa: F401
@@ -40,7 +40,7 @@ def _bound_to(product, system, parameter_set, folder):
     """``system`` rebuilt with ``parameter_set`` bound by default (what libcosim and fmpy run)."""
     spec = dataclasses.replace(systems.SYSTEMS[system], parameter_sets=(parameter_set,))
     return build_ssp(spec, product["dir"] / "fmus", folder / f"{system}-{parameter_set}.ssp",
-                     parameter_sets=PARAMETER_SETS)
+                     parameter_sets=SSP_PARAMETER_SETS)
 
 
 def _identical(a, b, n=None):

@@ -26,8 +26,8 @@ def test_two_arms_run_independently_and_equal_the_single_arm_runs(product, tmp_p
         both = sim.run(stop_time=0.4, overrides={"controller2.K1_1": 70.0})
         again = sim.run(stop_time=0.4, overrides={"controller2.K1_1": 70.0})   # reusable, deterministic
     assert np.array_equal(both.data, again.data)
-    # the two-arm SSP binds no set: the FMUs' defaults, i.e. paper-simulation
-    single1 = simulate(product["FTLM"], stop_time=0.4, progress=False, parameter_set="paper-simulation")
+    # the two-arm SSP binds no set: the FMUs' start values, which FTLM.ssp binds by default
+    single1 = simulate(product["FTLM"], stop_time=0.4, progress=False)
     single2 = simulate(product["FTLM_PSF"], stop_time=0.4, progress=False, overrides={"controller.K1_1": 70.0})
     cols = {c: i for i, c in enumerate(both.columns)}
     checked = 0
