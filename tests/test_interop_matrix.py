@@ -37,9 +37,10 @@ def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
     lc = cells("FTLM_native", set_name, "libcosim")
     assert ours["status"] == "completes", ours.get("error")
     if set_name == DEFAULT_SET:
-        # the FMUs' defaults are the paper's law as written: under Jacobi coupling it reaches its
-        # barrier, and libcosim refuses the same step
-        assert jacobi["status"] == "fails" and jacobi["time"] == pytest.approx(7.287)
+        # the FMUs' defaults: the sampled law with the computation delay, on the shaped reference;
+        # both couplings compute one loop (to rounding at 1 ms: tests/test_out_of_the_box.py)
+        assert jacobi["status"] == "completes", jacobi.get("error")
+        assert im.compare_cells(ours, jacobi, H)["max_difference"] < 1e-12
     else:
         assert jacobi["status"] == "completes", jacobi.get("error")
         assert 0.0 < im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1   # the one-step delay
