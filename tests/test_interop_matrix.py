@@ -42,10 +42,14 @@ def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
     jacobi = cells("FTLM_native", set_name, "ours-jacobi")
     lc = cells("FTLM_native", set_name, "libcosim")
     assert ours["status"] == "completes", ours.get("error")
-    # the FMUs' defaults (the sampled-data law with its computation delay) complete under both
-    # couplings; the set (the law as written, direct feedthrough) differs by the one-step delay
-    assert jacobi["status"] == "completes", jacobi.get("error")
-    assert 0.0 <= im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1
+    if set_name == DEFAULT_SET:
+        # the FMUs' defaults: the sampled law with the computation delay, on the shaped reference;
+        # both couplings compute one loop (to rounding at 1 ms: tests/test_out_of_the_box.py)
+        assert jacobi["status"] == "completes", jacobi.get("error")
+        assert im.compare_cells(ours, jacobi, H)["max_difference"] < 1e-12
+    else:
+        assert jacobi["status"] == "completes", jacobi.get("error")
+        assert 0.0 < im.compare_cells(ours, jacobi, H)["max_difference"] < 0.1   # the one-step delay
     cmp = im.compare_cells(lc, jacobi, H)
     assert cmp["same_outcome"], (lc, jacobi)
     if lc["status"] == "completes":   # libcosim is ftlm run --coupling jacobi bit for bit
