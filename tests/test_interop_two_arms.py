@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ftlm_controller import SampledData
 from ftlm_cosim.master import Simulation, simulate
 from ftlm.systems import FTLM, SystemSpec
 from ssp.writer import build_ssp
