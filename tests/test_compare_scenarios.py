@@ -147,3 +147,19 @@ def test_the_default_scenario_is_what_every_importer_gets_and_the_command_runs_i
     assert sum(first["counts"][k] for k in ("win", "tie", "loss")) == 2 * 6
     # the sampled default and the law as written are different loops (the sampling is applied)
     assert controllers["fixed_time_default"]["torque_peak_Nm"] != controllers["fixed_time_as_written"]["torque_peak_Nm"]
+
+
+def test_a_run_that_stops_is_named_and_the_others_are_still_scored(built_products, tmp_path, capsys):
+    # at 2 ms the law as written reaches its barrier (t = 0.324 s); the default and PSF complete
+    out = tmp_path / "two-ms"
+    assert main(["compare", "--scenario", "default", "--build-dir", str(built_products["FTLM"].parent),
+                 "--output-dir", str(out), "--step-size", "0.002", "--stop-time", "1", "--quiet"]) == 1
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert error.startswith("ftlm: error: compare default: fixed_time_as_written did not complete")
+    assert str(out / "metrics.md") in error
+    document = json.loads((out / "metrics.json").read_text())
+    assert set(document["failed_runs"]) == {"fixed_time_as_written"}
+    assert "fixed_time_as_written" not in document["controllers"]
+    scored = {(c["controller"], c["baseline"]) for c in document["comparisons"]}
+    assert ("fixed_time_default", "psf") in scored and all("fixed_time_as_written" not in pair for pair in scored)
+    assert (out / "fixed_time_default.csv").is_file() and (out / "fig3_tracking.png").is_file()

@@ -56,6 +56,7 @@ the earlier ones.
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 from dataclasses import dataclass
@@ -63,6 +64,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ftlm_io.errors import FtlmError
 from ftlm_io.atomic import check_folder, locked, write_text
 from ftlm_io.version import generation_tool, version
 
@@ -334,15 +336,22 @@ def _run(args, out_dir, scenario) -> int:
     stop_time = args.stop_time if args.stop_time is not None else scenario.stop_time
 
     runs, metrics, k_b_of, deadzone_of = {}, {}, {}, {}
+    failed = {}   # run name -> why it stopped: a result of the scenario, the others are still scored
+    result = None
     for name, spec in scenario.runs.items():
         ssp_path = args.build_dir / spec.ssp
         values = run_values(spec)
         _say(args, f"running {ssp_path} ({name}: {spec.label}; parameter set {_set_name(spec)}"
                    + (f" + {len(spec.overrides)} overrides" if spec.overrides else "") + ")")
-        result = simulate(ssp_path, stop_time=stop_time, step_size=args.step_size,
-                          parameter_set=spec.parameter_set, overrides=dict(spec.overrides),
-                          output=out_dir / f"{name}.csv", progress=not args.quiet,
-                          force=getattr(args, "force", False))
+        try:
+            result = simulate(ssp_path, stop_time=stop_time, step_size=args.step_size,
+                              parameter_set=spec.parameter_set, overrides=dict(spec.overrides),
+                              output=out_dir / f"{name}.csv", progress=not args.quiet,
+                              force=getattr(args, "force", False))
+        except FtlmError as stopped:   # e.g. the law as written reaching its barrier at 2 ms
+            failed[name] = str(stopped)
+            _say(args, f"{name} did not complete, not scored: {stopped}")
+            continue
         _say(args, str(result))
         values.update(result.parameters)   # what the master applied, where it reports it
         k_b_of[name] = [float(values["controller.k_b_1"]), float(values["controller.k_b_2"])]
@@ -360,12 +369,22 @@ def _run(args, out_dir, scenario) -> int:
         metrics[name]["overrides"] = {k: v for k, v in spec.overrides}
         metrics[name]["label"] = spec.label
 
+    if result is None:
+        raise FtlmError(f"compare {args.scenario}: no run completed: "
+                        + "; ".join(f"{name}: {why}" for name, why in failed.items()))
+    if failed:   # score what completed: the runs and comparisons of the failed ones are named, not dropped
+        scenario = dataclasses.replace(
+            scenario, runs={n: r for n, r in scenario.runs.items() if n not in failed},
+            comparisons=tuple(c for c in scenario.comparisons if c.controller not in failed
+                              and c.baseline not in failed))
     step = args.step_size if args.step_size is not None else result.step_size
     floors = resolution_floors(step_size=step)
     comparisons = [score_comparison(c, metrics, floors) for c in scenario.comparisons]
     document = {"ftlm_version": version(), "scenario": args.scenario, "title": scenario.title, "floors": floors,
                 "windows_s": list(WINDOWS_S), "controllers": metrics, "comparisons": comparisons,
-                "targets": comparisons[0]["targets"], "all_targets_hold": comparisons[0]["all_hold"]}
+                "failed_runs": failed,
+                "targets": comparisons[0]["targets"] if comparisons else [],
+                "all_targets_hold": comparisons[0]["all_hold"] if comparisons else False}
     write_text(out_dir / "metrics.json", json.dumps(_json_values(document), indent=2, allow_nan=False) + "\n")
     write_text(out_dir / "metrics.md", metrics_table(args.scenario, scenario, metrics, floors)
                + "\n" + "\n".join(targets_table(c, scenario) for c in comparisons)
@@ -381,6 +400,10 @@ def _run(args, out_dir, scenario) -> int:
                 and r["verdict"] != [MET, MET]]
         if lost:
             _say(args, "  not won on both joints: " + "; ".join(lost))
+    if failed:
+        raise FtlmError(f"compare {args.scenario}: " + "; ".join(f"{name} did not complete ({why})"
+                                                               for name, why in failed.items())
+                        + f"; the other runs are scored in {out_dir / 'metrics.md'}")
     return 0
 
 
