@@ -243,10 +243,10 @@ def test_build_run_compare_sweep_bench_from_the_installed_wheel(venv, built_prod
     result = read_csv(build / "FTLM.csv")
     assert len(result) == 1001 and result["time"][-1] == pytest.approx(1.0)
 
-    venv.ftlm("compare", "--stop-time", "2", "--quiet")
-    metrics = json.loads(Path(venv.work, "results", "compare", "metrics.json").read_text())
+    venv.ftlm("compare", "--stop-time", "2", "--quiet")   # the default scenario: what every importer gets
+    metrics = json.loads(Path(venv.work, "results", "compare-default", "metrics.json").read_text())
     assert metrics["ftlm_version"] == version and set(metrics["controllers"]) == {
-        "fixed_time", "fixed_time_as_written", "psf", "psf_feedback"}
+        "fixed_time_default", "psf", "psf_own_loop_shaper", "fixed_time_as_written"}
 
     Path(venv.work, "tiny.toml").write_text(
         'ssp = ["build/FTLM.ssp", "build/FTLM_PSF.ssp"]\nstop_time = 0.05\n'

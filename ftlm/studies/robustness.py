@@ -480,7 +480,11 @@ def run(args) -> int:
                   timeout=args.timeout, values_per_step=RECORDED_COLUMNS, output_format="memory", force=None)
     ssps = map_ssps(args.build_dir)
     report_path = args.report or args.output / "robustness.md"
-    inputs = [*ssps, args.build_dir]
+    # every SSP of the build folder is an input, not only the ones the map runs: the importer cells
+    # and a rebuild read the others, and a report written over one would break them
+    build = Path(args.build_dir)
+    canonical = [build / f"{stem}.ssp" for stem in ("FTLM", "FTLM_PSF", "FTLM_native", "FTLM_PSF_native")]
+    inputs = sorted({*ssps, *canonical, *build.glob("*.ssp")}) + [build]
     check_folder(args.output, inputs, "study results")
     check_target(report_path, inputs, "study report")
     check_target(report_path.parent / "figures" / "robustness_margin.png", inputs, "study figure")
