@@ -89,11 +89,12 @@ def write_figures(runs: dict[str, dict], out_dir: Path, title_suffix: str = "",
         axes[-1].set_xlabel("time [s]")
         fig.suptitle(title + title_suffix + (f"\nparameter sets: {', '.join(named)}" if named else ""),
                      fontsize=11)
-        fig.legend(handles, texts, loc="lower center", ncol=2, fontsize=8, frameon=False)
-        fig.tight_layout(rect=(0, 0.04 + 0.025 * ((len(texts) + 1) // 2), 1, 1))
+        # one entry a line: the run labels are long, two columns ran off the figure's edges
+        fig.legend(handles, texts, loc="lower center", ncol=1, fontsize=8, frameon=False)
+        fig.tight_layout(rect=(0, 0.03 + 0.024 * len(texts), 1, 1))
         path = Path(out_dir) / filename
         with replacing(path) as temporary:
-            fig.savefig(temporary, dpi=110)
+            fig.savefig(temporary, dpi=110, bbox_inches="tight")   # nothing cut at the edges
         plt.close(fig)
         paths.append(path)
     return paths
