@@ -65,6 +65,7 @@ import numpy as np
 from .gains import BARRIER_SATURATE, FixedTimeGains
 from .rbf import N_NODES, GaussianRBFBank
 from .sampled import EXPLICIT, SampledData, solve_implicit_f2
+from .ieee_math import cbrt as _cbrt, log1p as _log1p   # the same bits as the C law on every platform (math.cbrt is 3.11+)
 
 __all__ = [
     "BarrierViolation",
@@ -99,7 +100,7 @@ def _log_ratio(u: float) -> float:
     """-ln(1 - u)/u for 0 <= u < 1, series near 0 (error < u^4/5 relative)."""
     if u < _SERIES_U:
         return 1.0 + u * (0.5 + u * (1.0 / 3.0 + u * 0.25))
-    return -math.log1p(-u) / u
+    return -_log1p(-u) / u
 
 
 def barrier(f1: float, k_b: float) -> float:
@@ -167,7 +168,7 @@ def _cubic_root(c: float, a: float, q: float) -> float:
     if p > 1e100:                          # c negligible: r = q/a to machine precision
         return q / a
     s = math.sqrt(0.25 * qq * qq + p * p * p / 27.0)
-    A = math.cbrt(0.5 * qq + s)
+    A = _cbrt(0.5 * qq + s)
     B = p / (3.0 * A)
     return qq / (A * A + A * B + B * B)
 
@@ -364,7 +365,7 @@ class FixedTimeController:
             if u < _SERIES_U:
                 ratio = 1.0 + u * (0.5 + u * (1.0 / 3.0 + u * 0.25))
             else:
-                ratio = -math.log1p(-u) / u
+                ratio = -_log1p(-u) / u
             L = 0.5 * u * ratio                              # eq. 15
             h = math.sqrt(ratio / two_kb2)                   # L1^(1/2) = |f1| h
             aec = abs(ec)
@@ -545,7 +546,7 @@ class FixedTimeController:
         wnorm = self._wnorm
         Mv = [0.0] * 8
         sqrt = math.sqrt
-        cbrt = math.cbrt
+        cbrt = _cbrt
         for k, ck, a, p, p3, linear in self._rows:
             cf = ck * (f1 if k & 1 else f0)
             # |v|^2 = |psi - c f2 Z|^2 from |psi|^2, psi.Z and |Z|^2

@@ -29,17 +29,14 @@ LOOP_STEPS = 20000           # 20 s at 1 ms, the closed loop
 # (platform, model) -> the C library functions the model calls whose results differ between
 # that platform's C library and linux64's glibc (measured by test_which_libm_functions_differ:
 # mingw's msvcrt differs in all of them, aarch64's glibc in cbrt only). A pair listed here may
-# differ, within the bound of _compare; every other pair must be bit-identical.
-# (ftlm_native/common/ieee_math.h, our own exp/log1p/cbrt, removes the controller's once the
-# controller uses it; then its entries and the aarch64 closed loop's go.)
+# differ, within the bound of _compare; every other pair must be bit-identical. The fixed-time
+# controller calls no C library function but sqrt (exp, log1p and cbrt are our own,
+# ftlm_native/common/ieee_math.h), so it is bit-identical everywhere and not listed.
 LIBM_DIFFERENCES = {
     ("win64", "FTLMPlantNative"): ("sin", "cos", "exp", "expm1", "log", "tanh"),
     ("win64", "RigidArm2"): ("sin", "cos"),
     ("win64", "ReferenceNative"): ("sin", "cos", "exp"),
-    ("win64", "FixedTimeControllerNative"): ("exp", "log1p", "cbrt"),
-    ("win64", "closed loop"): ("sin", "cos", "exp", "expm1", "log", "tanh", "log1p", "cbrt"),
-    ("linux-aarch64", "FixedTimeControllerNative"): ("cbrt",),
-    ("linux-aarch64", "closed loop"): ("cbrt",),
+    ("win64", "closed loop"): ("sin", "cos", "exp", "expm1", "log", "tanh"),
 }
 PROBE = C_HOST_DIR / "libm_probe.c"
 PROBE_COLUMNS = ("exp", "log1p", "cbrt", "sin", "cos", "tanh", "expm1", "log", "sqrt")

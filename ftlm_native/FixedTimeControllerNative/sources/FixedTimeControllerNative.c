@@ -6,9 +6,9 @@
  *
  * Bit-identical to ftlm_controller as the pythonfmu FMU drives it: every function below
  * names the Python it repeats, and repeats its IEEE operations in the same order (built
- * with -ffp-contract=off, no fast-math). The basis's exp is ftlm_exp (ieee_math.h, the C form
- * of ftlm_controller/ieee_math.py: the same bits on every platform); log1p, sqrt and cbrt are
- * the C library's, as Python's math module calls them. The sums over the 256 nodes are numpy's pairwise
+ * with -ffp-contract=off, no fast-math). exp, log1p and cbrt are ftlm_exp, ftlm_log1p and
+ * ftlm_cbrt (ieee_math.h, the C form of ftlm_controller/ieee_math.py: the same bits on every
+ * platform, whatever its libm); sqrt is IEEE's correctly rounded square root. The sums over the 256 nodes are numpy's pairwise
  * summation (what np.add.reduce does on a contiguous row), the sums of the 9 terms of a
  * half exponent are sequential (np.add.accumulate).
  *
@@ -296,7 +296,7 @@ static double cubic_root(double c, double a, double q) {
     qq = q / c;
     if (p > 1e100) return q / a;
     s = sqrt(0.25 * qq * qq + p * p * p / 27.0);
-    A = cbrt(0.5 * qq + s);
+    A = ftlm_cbrt(0.5 * qq + s);
     B = p / (3.0 * A);
     return qq / (A * A + A * B + B * B);
 }
@@ -380,7 +380,7 @@ static int law_compute(Instance *inst, const double th[2], const double dth[2], 
         e2 = ec * ec;
         u = e2 / kb2;
         if (u < SERIES_U) ratio = 1.0 + u * (0.5 + u * (1.0 / 3.0 + u * 0.25));
-        else ratio = -log1p(-u) / u;
+        else ratio = -ftlm_log1p(-u) / u;
         L = 0.5 * u * ratio;                             /* eq. 15 */
         h = sqrt(ratio / m->two_kb2[i]);                 /* L1^(1/2) = |f1| h */
         aec = fabs(ec);
@@ -501,7 +501,7 @@ static const char *law_advance(Instance *inst, double dt) {
             r = sqrt(vsq) / a;
         } else {
             const double qq = sqrt(vsq) / ck;
-            const double A = cbrt(0.5 * qq + sqrt(0.25 * qq * qq + p3));
+            const double A = ftlm_cbrt(0.5 * qq + sqrt(0.25 * qq * qq + p3));
             const double B = p / (3.0 * A);
             r = qq / (A * A + A * B + B * B);
         }
