@@ -31,12 +31,12 @@ LOOP_STEPS = 20000           # 20 s at 1 ms, the closed loop
 # mingw's msvcrt differs in all of them, aarch64's glibc in cbrt only). A pair listed here may
 # differ, within the bound of _compare; every other pair must be bit-identical. The fixed-time
 # controller calls no C library function but sqrt (exp, log1p and cbrt are our own,
-# ftlm_native/common/ieee_math.h), so it is bit-identical everywhere and not listed.
+# ftlm_native/common/ieee_math.h), so it is bit-identical everywhere and not listed; so is the
+# closed loop (on win64 the plant's differences stay in outputs the loop does not read over 20 s).
 LIBM_DIFFERENCES = {
     ("win64", "FTLMPlantNative"): ("sin", "cos", "exp", "expm1", "log", "tanh"),
     ("win64", "RigidArm2"): ("sin", "cos"),
     ("win64", "ReferenceNative"): ("sin", "cos", "exp"),
-    ("win64", "closed loop"): ("sin", "cos", "exp", "expm1", "log", "tanh"),
 }
 PROBE = C_HOST_DIR / "libm_probe.c"
 PROBE_COLUMNS = ("exp", "log1p", "cbrt", "sin", "cos", "tanh", "expm1", "log", "sqrt")
