@@ -64,7 +64,8 @@ import numpy as np
 
 from .gains import BARRIER_SATURATE, FixedTimeGains
 from .rbf import N_NODES, GaussianRBFBank
-from .sampled import EXPLICIT, SampledData, solve_implicit_f2
+from .sampled import EXPLICIT, SampledData, implicit_f2_beyond_band
+from .sampled import cubic_root as _cubic_root   # positive root of c r^3 + a r = q (Cardano)
 from .ieee_math import cbrt as _cbrt, log1p as _log1p   # the same bits as the C law on every platform (math.cbrt is 3.11+)
 
 __all__ = [
@@ -157,20 +158,14 @@ def smooth_sign(f2: float, vartheta2: float) -> float:
     return f2 / math.sqrt(vartheta2)
 
 
-def _cubic_root(c: float, a: float, q: float) -> float:
-    """Positive root r of c r^3 + a r = q (c >= 0, a > 0, q >= 0); cancellation-free Cardano."""
-    if q <= 0.0:
-        return 0.0
-    if c == 0.0:
-        return q / a
-    p = a / c
-    qq = q / c
-    if p > 1e100:                          # c negligible: r = q/a to machine precision
-        return q / a
-    s = math.sqrt(0.25 * qq * qq + p * p * p / 27.0)
-    A = _cbrt(0.5 * qq + s)
-    B = p / (3.0 * A)
-    return qq / (A * A + A * B + B * B)
+def _torque(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22):
+    """Eq. 22 (sign corrected) at f2 = x with the barrier gain G and the network outputs n_dyn,
+    n_dz: the operations of FixedTimeController.compute_flat's torque, in its order."""
+    if x * x >= v2:
+        s21 = c21 if x > 0 else -c21                     # K21 sgn / sqrt(2), sgn = +-1
+    else:
+        s21 = K21 * (x / sv2) / _SQRT2
+    return -G * x + n_dyn + n_dz - s21 - c22 * x * x * x
 
 
 def implicit_leakage_step(psi: np.ndarray, forcing: np.ndarray, gamma: float, sigma: float, dt: float) -> np.ndarray:
@@ -242,7 +237,8 @@ class FixedTimeController:
                                   sd.pair("nominal_deadzone_slope")))
         self._band21 = tuple(K21 / sv2 / _SQRT2 for K21, sv2 in zip(self._K21, self._sqrt_v2))
         self._h = 0.0                               # sample period of the implicit solve
-        self._hub_step = ((0.0, 1.0), (0.0, 1.0))   # per joint (b/(1 + b B), 1/(1 + b B)), b = h/J
+        # per joint (b/(1 + b B), 1/(1 + b B), c, 1 + c sigma of its two weight rows), b = h/J, c = h Gamma
+        self._hub_step = ((0.0, 1.0, 0.0, 1.0, 0.0, 1.0),) * 2
         # Basis layers. Z_i(S) depends on joint i only through xi_i; when xi_1 = xi_2 and
         # xi_tau_1 = xi_tau_2 (both paper sets) only 2 distinct layers are evaluated.
         self._shared = g.xi_1 == g.xi_2 and g.xi_tau_1 == g.xi_tau_2
@@ -427,8 +423,9 @@ class FixedTimeController:
         np.add.reduce(products, axis=2, out=self._gram)      # pairwise sums over the nodes
         n0, n1, n2, n3, z0, z1, z2, z3 = self._pick(self._gram.reshape(-1).tolist())
         nn = [n0, n1, n2, n3]
-        self._held_zz = [z0, z1, z2, z3]
+        self._held_zz = zz = [z0, z1, z2, z3]
         self._held_nn = nn
+        ww = self._held_ww
 
         tau = [0.0, 0.0]
         torque = self._torque
@@ -438,26 +435,33 @@ class FixedTimeController:
             v2, sv2, K21, c21, c22 = torque[i]
             if self._implicit[i] and h > 0.0:
                 # the f2 terms at the f2 this torque produces one sample later (ftlm_controller.sampled)
-                beta, keep = self._hub_step[i]
+                beta, keep, c_dyn, a_dyn, c_dz, a_dz = self._hub_step[i]
                 l = slope[i] if slope[i] < 0.0 else 0.0
                 outer = 1.0 - h * l
                 alpha = outer * (dth[i] * keep) - lam[i] + h * l * dthd[i] - h * ddthd[i]
                 # the networks' outputs at the end of the step: eqs. 32-33's backward-Euler update
                 # driven by the predicted f2 = x, with |psi| frozen at its current value, is
-                # s (psi - c x Z), so psi.Z becomes s psi.Z - s c |Z|^2 x (a gain on x)
-                G = gain[i]
-                n_out = [0.0, 0.0]
-                for r, k in enumerate((i, 2 + i)):
-                    c = h * self._gamma[k]
-                    s = 1.0 / (1.0 + c * self._sigma[k] + c * self._held_ww[k])
-                    n_out[r] = s * nn[k]
-                    G = G + s * c * self._held_zz[k]
-                n_dyn, n_dz = n_out
+                # s (psi - c x Z), so psi.Z becomes s psi.Z - s c |Z|^2 x (a gain on x);
+                # c = h Gamma, a = 1 + c sigma per row (set_sample_period)
+                k = 2 + i
+                s = 1.0 / (a_dyn + c_dyn * ww[i])
+                n_dyn = s * nn[i]
+                G = gain[i] + s * c_dyn * zz[i]
+                s = 1.0 / (a_dz + c_dz * ww[k])
+                n_dz = s * nn[k]
+                G = G + s * c_dz * zz[k]
+                # solve_implicit_f2 written out: T(alpha) in the deadzone band gives x = alpha
+                t = _torque(alpha, G, n_dyn, n_dz, v2, sv2, K21, c21, c22)
                 _, _, right, left, dz_slope = self._nominal[i]
-                x = solve_implicit_f2(alpha, outer * beta, n_dyn + n_dz, G, c21, self._band21[i], sv2, c22,
-                                      right, left, dz_slope,
-                                      lambda y: self._torque_of(y, G, n_dyn, n_dz, v2, sv2, K21, c21, c22))
-                tau[i] = self._torque_of(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22)
+                if t > right:
+                    x = implicit_f2_beyond_band(alpha, outer * beta, n_dyn + n_dz, G, c21, self._band21[i], sv2,
+                                                c22, right, dz_slope)
+                    t = _torque(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22)
+                elif t < left:
+                    x = implicit_f2_beyond_band(alpha, outer * beta, n_dyn + n_dz, G, c21, self._band21[i], sv2,
+                                                c22, left, dz_slope)
+                    t = _torque(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22)
+                tau[i] = t
                 continue
             if x * x >= v2:
                 s21 = c21 if x > 0 else -c21                 # K21 sgn / sqrt(2), sgn = +-1
@@ -480,16 +484,6 @@ class FixedTimeController:
                           L1[0], L1[1], nn[0], nn[1], nn[2], nn[3]]
         return out
 
-    @staticmethod
-    def _torque_of(x, G, n_dyn, n_dz, v2, sv2, K21, c21, c22):
-        """Eq. 22 (sign corrected) at f2 = x with the barrier gain G and the network outputs
-        n_dyn, n_dz: the operations of compute_flat's torque, in its order."""
-        if x * x >= v2:
-            s21 = c21 if x > 0 else -c21                     # K21 sgn / sqrt(2), sgn = +-1
-        else:
-            s21 = K21 * (x / sv2) / _SQRT2
-        return -G * x + n_dyn + n_dz - s21 - c22 * x * x * x
-
     def set_sample_period(self, h: float) -> None:
         """The sample period h of the implicit solve (the step the torque is held over). advance(dt)
         sets it to dt; before the first step it is 0, where the implicit law is the explicit one."""
@@ -499,10 +493,11 @@ class FixedTimeController:
         if h == self._h:
             return
         steps = []
-        for J, B, _, _, _ in self._nominal:
+        for i, (J, B, _, _, _) in enumerate(self._nominal):
             b = h / J
             keep = 1.0 / (1.0 + b * B)                        # backward Euler on the damping
-            steps.append((b * keep, keep))
+            c_dyn, c_dz = h * self._gamma[i], h * self._gamma[2 + i]
+            steps.append((b * keep, keep, c_dyn, 1.0 + c_dyn * self._sigma[i], c_dz, 1.0 + c_dz * self._sigma[2 + i]))
         self._hub_step = tuple(steps)
         self._h = h
 

@@ -15,8 +15,11 @@ operations on the bits and table look-ups, each in one written order, so that
   compiled with -ffp-contract=off and without excess precision)
 
 give the same bits for every argument (``tests/test_ieee_math.py`` checks it on more than 10^6
-arguments and the edge cases). No fused multiply-add, no libm call; nothing from Python 3.11+
-(``math.cbrt`` is 3.11+).
+arguments and the edge cases). No fused multiply-add, no libm call but ``math.frexp`` and
+``math.ldexp`` in the scalar log1p and cbrt, which are exact where they are used (they split a
+double into significand and exponent, and scale by a power of two to a normal result: no
+rounding on any platform; faster in Python than taking the bits apart with ``struct``);
+nothing from Python 3.11+ (``math.cbrt`` is 3.11+).
 
 Accuracy (measured by the tests against correctly rounded values): faithful, i.e. less than
 1 ulp from the exact value; exp and cbrt within 0.51 ulp (nearly correctly rounded), log1p
@@ -35,14 +38,16 @@ exp(x) (Tang's table method):
     (x + x: a signalling NaN comes back quieted).
 
 log1p(x):
-    1 + x = u + e exactly (two-sum); u = 2^k m with m in [sqrt(1/2), sqrt(2)) from u's bits;
+    1 + x = u + e exactly (two-sum); u = 2^k m with m in [sqrt(1/2), sqrt(2)) from u's bits
+    (the scalar form: from frexp, the same k and m);
     f = m - 1 (exact), s = f/(2 + f), log(1 + f) = f - f^2/2 + s (f^2/2 + R(s^2)) with
     R(z) = sum_{n=1..11} 2 z^n/(2n + 1) (atanh series, |s| <= 0.172: error < 2^-60);
     log1p(x) = k ln2_hi + (f - (f^2/2 - (s (f^2/2 + R) + (k ln2_lo + e/u)))).
     log1p(-1) = -inf, x < -1 -> NaN, +-0 -> +-0, +inf -> +inf.
 
 cbrt(x):
-    |x| = 2^(3q) m with m in [1, 8) from the bits (subnormals first scaled by 2^54);
+    |x| = 2^(3q) m with m in [1, 8) from the bits (subnormals first scaled by 2^54; the scalar
+    form: from frexp, which splits subnormals too, to the same q and m);
     y0 from the bits (exponent / 3), two Newton steps y <- y - (y - m/y^2)/3 (relative error
     about 2e-5), y rounded to t with 17 significant bits (Veltkamp: v = (2^36 + 1) y,
     t = v - (v - y)) so that t^3 is exact; rho = (m - t^3)/t^3,
@@ -54,7 +59,7 @@ from __future__ import annotations
 
 import struct
 from fractions import Fraction
-from math import isqrt
+from math import frexp, isqrt, ldexp
 
 import numpy as np
 
@@ -122,6 +127,9 @@ _SIGN = 1 << 63
 _ABS = (1 << 63) - 1
 _MIN_NORMAL_BITS = 0x0010000000000000
 _TWO_54 = float.fromhex("0x1p54")
+_TWO_52 = float.fromhex("0x1p52")
+_TWO_M52 = float.fromhex("0x1p-52")
+_SQRT_HALF = float.fromhex("0x1.6a09e667f3bcdp-1")      # sqrt(1/2) rounded: log1p's split point
 _SPLIT_17 = float((1 << 36) + 1)                       # Veltkamp's splitter: t = y rounded to 17 bits
 
 # ---------------------------------------------------------------- scalar forms
@@ -156,9 +164,11 @@ def log1p(x: float) -> float:
     u = 1.0 + x
     xv = u - 1.0
     e = (1.0 - (u - xv)) + (x - xv)                     # 1 + x = u + e exactly
-    ub = _bits(u)
-    k = ((ub + _SQRT_HALF_OFFSET) >> 52) - 1023
-    f = _from_bits(ub - (k << 52)) - 1.0
+    m, k = frexp(u)                                     # u = m 2^k, m in [1/2, 1): exact
+    if m < _SQRT_HALF:
+        m = m + m                                       # m in [sqrt(1/2), sqrt 2): exact
+        k -= 1
+    f = m - 1.0
     s = f / (2.0 + f)
     z = s * s
     c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10 = LOG_COEFFICIENTS
@@ -171,17 +181,15 @@ def log1p(x: float) -> float:
 
 def cbrt(x: float) -> float:
     """The real cube root (module doc), faithfully rounded; the same bits as ``cbrt_array`` and ``ftlm_cbrt``."""
-    if x == 0.0 or x != x or x == _INF or x == -_INF:
-        return x
-    ab = _bits(x) & _ABS
-    scale = 0
-    if ab < _MIN_NORMAL_BITS:                            # subnormal: 2^54 |x| is normal, cbrt(2^54) = 2^18
-        ab = _bits(_from_bits(ab) * _TWO_54)
-        scale = -18
-    q = ((ab >> 52) - 1023) // 3
-    mb = ab - ((3 * q) << 52)
-    m = _from_bits(mb)                                  # in [1, 8)
-    y = _from_bits(_ONE_BITS + (mb - _ONE_BITS) // 3)
+    ax = abs(x)
+    if not 0.0 < ax < _INF:
+        return x                                        # +-0, +-inf, NaN as they are
+    fr, e = frexp(ax)                                   # |x| = fr 2^e, fr in [1/2, 1), subnormals too: exact
+    q = (e - 1) // 3
+    s = e - 1 - 3 * q                                   # 0, 1 or 2
+    m = ldexp(fr, s + 1)                                # |x| / 2^(3q), in [1, 8): exact
+    # y0: the bits of m less the bits of 1, divided by 3, as the bits of a number in [1, 2)
+    y = 1.0 + ((s << 52) + int((fr + fr - 1.0) * _TWO_52)) // 3 * _TWO_M52
     y = y - (y - m / (y * y)) / 3.0
     y = y - (y - m / (y * y)) / 3.0
     v = y * _SPLIT_17
@@ -189,7 +197,7 @@ def cbrt(x: float) -> float:
     t3 = t * t * t
     rho = (m - t3) / t3
     c0, c1, c2, c3 = CBRT_COEFFICIENTS
-    y = (t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3))))) * _from_bits((q + scale + 1023) << 52)
+    y = ldexp(t + t * (rho * (c0 + rho * (c1 + rho * (c2 + rho * c3)))), q)   # exact: the result is normal
     return -y if x < 0.0 else y
 
 
@@ -203,68 +211,79 @@ def _c(value, dtype=np.float64) -> np.ndarray:
 _V_LOW, _V_HIGH, _V_INV, _V_SHIFT = _c(_EXP_LOW), _c(_EXP_HIGH), _c(INV_LN2_128), _c(_SHIFT)
 _V_LN2_128_HI, _V_LN2_128_LO = _c(_LN2_128_HI), _c(_LN2_128_LO)
 _V_EXP_C = tuple(_c(c) for c in EXP_COEFFICIENTS)
-_V_TABLE_HI = _c([hi for hi, _ in EXP2_TABLE])
-_V_TABLE_LO = _c([lo for _, lo in EXP2_TABLE])
+_V_TABLE = _c([[hi for hi, _ in EXP2_TABLE], [lo for _, lo in EXP2_TABLE]])   # (2, 128): T_j; t_j
 _V_K_OFFSET_1, _V_K_OFFSET_2 = _c(_K_OFFSET_1, np.int64), _c(_K_OFFSET_2, np.int64)
 _V_8, _V_52, _V_127 = _c(8, np.int64), _c(52, np.int64), _c(127, np.int64)
 
 
 def bind_exp(x: np.ndarray, out: np.ndarray):
     """A function ``evaluate()`` writing exp(x) into ``out`` (the bits of ``exp`` elementwise),
-    without allocation: ``x``, ``out`` float64 1-D contiguous arrays of one length, read and
-    written at each call (``out`` may be ``x``).
+    without allocation: ``x``, ``out`` float64 1-D contiguous arrays, read and written at each
+    call (``out`` may be ``x``).
 
-    Every step is one ufunc on contiguous 1-D arrays and 0-d constants: for the few dozen
-    elements of the law a call costs its overhead (about 0.5 us), and broadcast or strided
-    operands cost several times that."""
+    x is clamped into both halves of one array of twice its length, so that the two Cody-Waite
+    products (K (ln 2/128)_hi, K (ln 2/128)_lo) and the two scale factors are one call each over
+    both halves, and T_j, t_j one take: the same operations on every element as ``exp``, so the
+    same bits, in 28 calls instead of 32.
+
+    Every step is one ufunc on contiguous 1-D arrays and 0-d constants (``out`` passed by
+    position where numpy allows it: parsed faster than the keyword): for the few dozen elements
+    of the law a call costs its overhead (about 0.5 us), and broadcast or strided operands cost
+    several times that."""
     for name, a in (("x", x), ("out", out)):
         if not (isinstance(a, np.ndarray) and a.dtype == np.float64 and a.ndim == 1 and a.flags.c_contiguous):
             raise ValueError(f"bind_exp: {name} must be a contiguous 1-D float64 array")
     if x.shape != out.shape:
         raise ValueError(f"bind_exp: x {x.shape} and out {out.shape} differ in shape")
-    n = x.shape[0]
-    xc, t, kf, a, r, r2, p, hi, lo = (np.empty(n) for _ in range(9))
+    n = out.shape[0]
+    m = 2 * n                                           # the doubled arrays: both halves
+    xc, t, kf, a = (np.empty(m) for _ in range(4))
+    r, r2, p = (np.empty(n) for _ in range(3))
+    hl = np.empty((2, n))
+    hi, lo = hl                                         # T_j, t_j (one take for both)
     t_bits = t.view(np.int64)
-    j, e1, e2 = (np.empty(n, dtype=np.int64) for _ in range(3))
-    f1, f2 = e1.view(np.float64), e2.view(np.float64)
+    e = np.empty(m, dtype=np.int64)                     # both scale factors' bits
+    f = e.view(np.float64)
+    f1, f2 = f[:n], f[n:]
+    # the second halves compute K (ln 2/128)_lo and the bits of 2^(k - floor(k/2))
+    ln2 = np.concatenate([np.full(n, _LN2_128_HI), np.full(n, _LN2_128_LO)])
+    offsets = np.concatenate([np.full(n, _K_OFFSET_1, dtype=np.int64), np.full(n, _K_OFFSET_2, dtype=np.int64)])
+    j = np.empty(n, dtype=np.int64)
+    xc1, xc2, t_bits1, a1, a2 = xc[:n], xc[n:], t_bits[:n], a[:n], a[n:]
     c0, c1, c2, c3 = _V_EXP_C
     maximum, minimum, add, subtract, multiply = np.maximum, np.minimum, np.add, np.subtract, np.multiply
-    take_hi, take_lo = _V_TABLE_HI.take, _V_TABLE_LO.take
+    take = _V_TABLE.take
     bitwise_and, right_shift, left_shift = np.bitwise_and, np.right_shift, np.left_shift
 
     def evaluate():
-        maximum(x, _V_LOW, out=xc)
+        maximum(x, _V_LOW, out=xc1)                     # x twice (maximum, minimum: out by keyword only)
+        maximum(x, _V_LOW, out=xc2)
         minimum(xc, _V_HIGH, out=xc)
-        multiply(xc, _V_INV, out=t)
-        add(t, _V_SHIFT, out=t)                         # t = K + 1.5 * 2^52
-        subtract(t, _V_SHIFT, out=kf)                   # K
-        multiply(kf, _V_LN2_128_HI, out=a)
-        subtract(xc, a, out=r)
-        multiply(kf, _V_LN2_128_LO, out=a)
-        subtract(r, a, out=r)                           # r
-        multiply(r, r, out=r2)
-        multiply(r, c3, out=p)
-        add(p, c2, out=p)
-        multiply(p, r, out=p)
-        add(p, c1, out=p)
-        multiply(p, r, out=p)
-        add(p, c0, out=p)
-        multiply(p, r2, out=p)
-        add(p, r, out=p)                                # p = r + r^2 (((c3 r + c2) r + c1) r + c0)
-        bitwise_and(t_bits, _V_127, out=j)              # j = K mod 128
-        take_hi(j, out=hi, mode="clip")
-        take_lo(j, out=lo, mode="clip")
-        multiply(p, hi, out=p)
-        add(p, lo, out=p)
-        add(p, hi, out=out)                             # y = T + (T p + t)
-        add(t_bits, _V_K_OFFSET_1, out=e1)
-        right_shift(e1, _V_8, out=e1)
-        left_shift(e1, _V_52, out=e1)                   # 2^floor(k/2)
-        add(t_bits, _V_K_OFFSET_2, out=e2)
-        right_shift(e2, _V_8, out=e2)
-        left_shift(e2, _V_52, out=e2)                   # 2^(k - floor(k/2))
-        multiply(out, f1, out=out)
-        multiply(out, f2, out=out)
+        multiply(xc, _V_INV, t)
+        add(t, _V_SHIFT, t)                             # t = K + 1.5 * 2^52
+        subtract(t, _V_SHIFT, kf)                       # K
+        multiply(kf, ln2, a)                            # K (ln 2/128)_hi, K (ln 2/128)_lo
+        subtract(xc1, a1, r)
+        subtract(r, a2, r)                              # r
+        multiply(r, r, r2)
+        multiply(r, c3, p)
+        add(p, c2, p)
+        multiply(p, r, p)
+        add(p, c1, p)
+        multiply(p, r, p)
+        add(p, c0, p)
+        multiply(p, r2, p)
+        add(p, r, p)                                    # p = r + r^2 (((c3 r + c2) r + c1) r + c0)
+        bitwise_and(t_bits1, _V_127, j)                 # j = K mod 128
+        take(j, 1, hl, "clip")                          # T_j, t_j
+        multiply(p, hi, p)
+        add(p, lo, p)
+        add(p, hi, out)                                 # y = T + (T p + t)
+        add(t_bits, offsets, e)
+        right_shift(e, _V_8, e)
+        left_shift(e, _V_52, e)                         # 2^floor(k/2), 2^(k - floor(k/2))
+        multiply(out, f1, out)
+        multiply(out, f2, out)
         return out
 
     return evaluate

@@ -147,10 +147,10 @@ class GaussianRBFBank:
         multiply, accumulate = np.multiply, np.add.accumulate
 
         def evaluate():
-            multiply(terms3, K, out=products)              # each term of each half exponent
-            accumulate(products, axis=0, out=sums)          # sequential sum over the 9 terms
+            multiply(terms3, K, products)                  # each term of each half exponent
+            accumulate(products, 0, None, sums)             # sequential sum over the 9 terms (axis 0)
             exp_halves()                                    # A, B: ieee_math's exp, elementwise
-            multiply(h_lo, h_hi, out=out4)                 # Z = A (x) B, into every copy
+            multiply(h_lo, h_hi, out4)                     # Z = A (x) B, into every copy
             return out
 
         return evaluate

@@ -45,8 +45,10 @@ import math
 from dataclasses import dataclass
 
 from .gains import GainError
+from .ieee_math import cbrt   # the same bits as the C law on every platform (math.cbrt is 3.11+)
 
-__all__ = ["EXPLICIT", "IMPLICIT", "DISCRETISATIONS", "SampledData", "solve_implicit_f2", "ComputationDelay"]
+__all__ = ["EXPLICIT", "IMPLICIT", "DISCRETISATIONS", "SampledData", "solve_implicit_f2", "implicit_f2_beyond_band",
+           "cubic_root", "ComputationDelay"]
 
 EXPLICIT = 0
 """The law evaluated as written at the sample (zero-order hold of its value)."""
@@ -130,14 +132,25 @@ class SampledData:
 
 
 def cubic_root(c: float, a: float, q: float) -> float:
-    """The root r >= 0 of c r^3 + a r = q (c >= 0, a > 0, q >= 0), r = 0 for q <= 0.
+    """The root r >= 0 of c r^3 + a r = q (c >= 0, a > 0, q >= 0), r = 0 for q <= 0: a
+    cancellation-free Cardano.
 
-    The one place the implicit torque finds a root (the adaptation's backward Euler uses the same
-    function): swap it here, and in FixedTimeControllerNative.c's cubic_root, to change the method.
+    The one place the implicit torque finds a root (the adaptation's backward Euler, fixed_time,
+    uses the same function and writes it out in FixedTimeController.advance): swap it here, and in
+    FixedTimeControllerNative.c's cubic_root, to change the method.
     """
-    from .fixed_time import _cubic_root   # one cancellation-free Cardano for the whole package
-
-    return _cubic_root(c, a, q)
+    if q <= 0.0:
+        return 0.0
+    if c == 0.0:
+        return q / a
+    p = a / c
+    qq = q / c
+    if p > 1e100:                          # c negligible: r = q/a to machine precision
+        return q / a
+    s = math.sqrt(0.25 * qq * qq + p * p * p / 27.0)
+    A = cbrt(0.5 * qq + s)
+    B = p / (3.0 * A)
+    return qq / (A * A + A * B + B * B)
 
 
 def solve_implicit_f2(alpha: float, gamma: float, N: float, G: float, c21: float, band21: float,
@@ -162,6 +175,13 @@ def solve_implicit_f2(alpha: float, gamma: float, N: float, G: float, c21: float
         brk = left
     else:
         return alpha                               # the torque stays in the deadzone: f2+ = alpha
+    return implicit_f2_beyond_band(alpha, gamma, N, G, c21, band21, sqrt_v2, c22, brk, slope)
+
+
+def implicit_f2_beyond_band(alpha: float, gamma: float, N: float, G: float, c21: float, band21: float,
+                            sqrt_v2: float, c22: float, brk: float, slope: float) -> float:
+    """:func:`solve_implicit_f2` once T(alpha) is beyond the deadzone break point ``brk`` (its
+    right or left end): the root of the strictly increasing equation of that function's doc."""
     k = gamma * slope
     q = alpha + k * (N - brk)
     lin = 1.0 + k * G

@@ -299,17 +299,19 @@ def test_aarch64_build_gives_the_same_bits_under_qemu(name, tmp_path):
 
 
 def test_module_uses_no_libm_and_parses_as_python_310():
-    """No math function but the exact integer isqrt (the table), no numpy transcendental;
+    """No math function but the exact integer isqrt (the table) and the exact frexp and ldexp
+    (splitting and scaling by powers of two, normal results only), no numpy transcendental;
     nothing newer than Python 3.10 (math.cbrt is 3.11+)."""
     src = MODULE.read_text()
     tree = ast.parse(src, feature_version=(3, 10))
     imported = {(n.module, a.name) for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) for a in n.names}
-    assert imported <= {("__future__", "annotations"), ("fractions", "Fraction"), ("math", "isqrt")}
+    assert imported <= {("__future__", "annotations"), ("fractions", "Fraction"), ("math", "isqrt"),
+                        ("math", "frexp"), ("math", "ldexp")}
     modules = {a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names}
     assert modules == {"struct", "numpy"}
     allowed_np = {"array", "empty", "empty_like", "full_like", "where", "isfinite", "asarray", "ascontiguousarray",
                   "ndarray", "float64", "int64", "maximum", "minimum", "add", "subtract", "multiply", "take",
-                  "bitwise_and", "right_shift", "left_shift"}
+                  "bitwise_and", "right_shift", "left_shift", "concatenate", "full"}
     used = {n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute) and isinstance(n.value, ast.Name)
             and n.value.id == "np"}
     assert used <= allowed_np, used - allowed_np

@@ -286,8 +286,8 @@ static void append(char *buf, size_t size, const char *fmt, ...) {
     va_end(ap);
 }
 
-/* fixed_time._cubic_root: the root r >= 0 of c r^3 + a r = q (cancellation-free Cardano); the one
-   root finder of the implicit torque (sampled.cubic_root): swap both together */
+/* sampled.cubic_root: the root r >= 0 of c r^3 + a r = q (cancellation-free Cardano); the one
+   root finder of the implicit torque and of the adaptation's backward Euler: swap both together */
 static double cubic_root(double c, double a, double q) {
     double p, qq, s, A, B;
     if (q <= 0.0) return 0.0;
