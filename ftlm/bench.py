@@ -77,6 +77,15 @@ FOREIGN_TOOLS = ("fmpy", "libcosim")
 RUN_TOOLS = ("ftlm_run", "ftlm_run_parquet", "ftlm_run_memory")
 OUTPUT_SUFFIX = {"ftlm_run": ".csv", "ftlm_run_parquet": ".parquet", "ftlm_run_memory": None}
 
+#: the fixed-time controller's sample is timed in both discretisations (ftlm_controller.sampled): the
+#: FMUs' default (implicit, one-sample computation delay) and the law as written at the sample
+CONTROLLER_DISCRETISATIONS = {
+    "controller_sample_fmpy": {"discretisation_1": 1, "discretisation_2": 1, "computation_delay": 1},
+    "controller_sample_fmpy_explicit": {"discretisation_1": 0, "discretisation_2": 0, "computation_delay": 0},
+}
+CONTROLLER_DISCRETISATION_LABEL = {"controller_sample_fmpy": "implicit, delay 1",
+                                   "controller_sample_fmpy_explicit": "explicit, no delay"}
+
 TARGET_STOP_TIME, TARGET_STEP_SIZE = 20.0, 1e-3   # the span the targets are stated for
 TARGETS = {
     "pythonfmu_run_over_fmu_cost": "<= 1.15 (FTLM.ssp, ftlm run with the CSV: stepping / sum of the FMUs' costs)",
@@ -255,7 +264,7 @@ class _DrivenFMU:
     objects as arguments); "fmpy": fmpy's own ctypes prototypes (FMU2Slave._functions).
     """
 
-    def __init__(self, pkg, name, data, col, n, h, tmp, calls="raw", outputs=None):
+    def __init__(self, pkg, name, data, col, n, h, tmp, calls="raw", outputs=None, parameters=None):
         import ctypes
 
         import numpy as np
@@ -273,6 +282,10 @@ class _DrivenFMU:
         if outputs:
             outs = [self.variables[v] for v in outputs]
         self.params = {v: p.value for (c, v), p in pkg.parameter_values.items() if c == name}
+        unknown = [v for v in (parameters or {}) if v not in self.variables]
+        if unknown:
+            raise RuntimeError(f"{name} ({md.modelName}) has no parameter {', '.join(unknown)}")
+        self.params.update(parameters or {})   # e.g. the other discretisation of the controller
         unzip = extract(str(comp.fmu_path), unzipdir=str(Path(tmp) / f"fmu_{name}_{os.getpid()}"))
         missing = [f"{name}.{v.name}" for v in ins if f"{name}.{v.name}" not in col]
         if missing:
@@ -386,7 +399,7 @@ def _case_fmu_cost(spec):
     data, col, n = _recorded(spec)
     with SSPPackage(spec["ssp"]) as pkg:
         d = _DrivenFMU(pkg, spec["component"], data, col, n, float(spec["step_size"]), spec["tmp"],
-                       spec.get("calls", "raw"), spec.get("outputs"))
+                       spec.get("calls", "raw"), spec.get("outputs"), spec.get("parameters"))
     set_real, get_real, do_step, c, vr_in, n_in, vr_out, n_out, y_ptr, nin = d.args
     rows, times, one = d.rows, d.times, d.one
     # pass 1: the whole loop from C, one clock
@@ -620,10 +633,12 @@ def _bench_system(system, ssp, foreign_ssp, sysres, tools, stop_time, step_size,
     if "fmu_cost" in tools:
         sysres["fmu_cost"] = _fmu_costs(system, ssp, record, stop_time, step_size, repeats, tmp, timeout, log)
         if _law(system) == "fixed_time" and "controller" in sysres["fmu_cost"]["components"]:
-            # the controller's whole sample as a host calling through fmpy sees it (torque only)
-            sysres["controller_sample_fmpy"] = _fmu_cost_component(
-                system, ssp, "controller", record, stop_time, step_size, repeats, tmp, timeout, log,
-                calls="fmpy", outputs=["tau1", "tau2"])
+            # the controller's whole sample as a host calling through fmpy sees it (torque only),
+            # in both discretisations (the inputs replayed are the recorded loop's either way)
+            for key, parameters in CONTROLLER_DISCRETISATIONS.items():
+                sysres[key] = _fmu_cost_component(
+                    system, ssp, "controller", record, stop_time, step_size, repeats, tmp, timeout, log,
+                    calls="fmpy", outputs=["tau1", "tau2"], parameters=parameters)
     _ratios(sysres)
 
 
@@ -674,22 +689,25 @@ def _measure(tool, system, ssp, stop_time, step_size, repeats, tmp, timeout, log
 
 
 def _fmu_cost_component(system, ssp, component, record, stop_time, step_size, repeats, tmp, timeout, log,
-                        calls="raw", outputs=None) -> dict:
+                        calls="raw", outputs=None, parameters=None) -> dict:
     steps = round(stop_time / step_size)
     reps, loads = [], []
     for rep in range(repeats):
         log(f"ftlm bench: {SYSTEMS[system][1]:22s} FMU cost of {component} ({calls} calls"
-            + (f", outputs {', '.join(outputs)}" if outputs else "") + f"), run {rep + 1}/{repeats} ...")
+            + (f", outputs {', '.join(outputs)}" if outputs else "")
+            + "".join(f", {k} = {v}" for k, v in (parameters or {}).items()) + f"), run {rep + 1}/{repeats} ...")
         loads.append(_load())
         r = _spawn({"case": "fmu_cost", "ssp": str(ssp), "component": component, "record": str(record),
                     "steps": steps, "step_size": step_size, "tmp": str(tmp), "calls": calls,
-                    "outputs": outputs}, timeout)
+                    "outputs": outputs, "parameters": parameters}, timeout)
         if "error" in r:
             log(f"ftlm bench:   failed: {r['error']}")
             return {"error": r["error"], "load_1min": loads}
         reps.append(r)
         log(f"ftlm bench:   step {r['step_mean_us']:.2f} us mean, sample median {r['sample']['median_us']:.2f} us")
     out = {k: reps[0][k] for k in ("model", "steps", "inputs", "outputs", "calls")}
+    if parameters:
+        out["parameters"] = dict(parameters)
     out["repeats"] = len(reps)
     out["load_1min"] = loads
     out["total_s"] = [r["total_s"] for r in reps]
@@ -916,8 +934,9 @@ def markdown(res) -> str:
               "|---|---|---|---|---:|---:|---:|---:|---:|---:|"]
     for system, sr in res["systems"].items():
         entries = list((sr.get("fmu_cost") or {}).get("components", {}).items())
-        if sr.get("controller_sample_fmpy"):
-            entries.append(("controller (tau only)", sr["controller_sample_fmpy"]))
+        for key, label in CONTROLLER_DISCRETISATION_LABEL.items():
+            if sr.get(key):
+                entries.append((f"controller (tau only; {label})", sr[key]))
         for comp, e in entries:
             if "error" in e:
                 lines.append(f"| {sr.get('label', system)} | {comp} | failed: {e['error']} | | | | | | | |")

@@ -36,8 +36,14 @@ def test_bench_tiny_run_reports_the_fmu_costs_and_the_targets(tmp_path, built_pr
     assert cost["components"]["controller"]["inputs"] == 14 and cost["components"]["reference"]["inputs"] == 0
     assert cost["sum_s"] == sum(c["median_total_s"] for c in cost["components"].values())
     assert ft["ratios"]["ftlm_run_over_fmu_cost"] == ft["tools"]["ftlm_run"]["median_run_s"] / cost["sum_s"]
-    sample = ft["controller_sample_fmpy"]
-    assert sample["calls"] == "fmpy" and sample["outputs"] == 2 and sample["model"] == "FixedTimeController"
+    # the controller's whole sample, in both discretisations, each with the parameters it set
+    for key, parameters in bench.CONTROLLER_DISCRETISATIONS.items():
+        sample = ft[key]
+        assert "error" not in sample, sample
+        assert sample["calls"] == "fmpy" and sample["outputs"] == 2 and sample["model"] == "FixedTimeController"
+        assert sample["parameters"] == parameters and sample["sample"]["median_us"] > 0
+    assert ft["controller_sample_fmpy"]["parameters"]["discretisation_1"] == 1
+    assert ft["controller_sample_fmpy_explicit"]["parameters"]["discretisation_1"] == 0
     # an SSP that was not built is a row saying so, and its targets are not judged
     assert "not built" in data["systems"]["fixed_time_native"]["not_built"]
     targets = {t["name"]: t for t in data["targets"]}
@@ -48,6 +54,8 @@ def test_bench_tiny_run_reports_the_fmu_costs_and_the_targets(tmp_path, built_pr
     assert targets["native_run_wall_s"]["ok"] is None and "not built" in targets["native_run_wall_s"]["note"]
     md = (out / "bench.md").read_text()
     assert "| system | route |" in md and "not built" in md and "Targets" in md
+    for label in bench.CONTROLLER_DISCRETISATION_LABEL.values():
+        assert f"controller (tau only; {label})" in md
     for name in bench.TARGETS:
         assert name in md
     assert any("FMU cost" in line for line in lines)          # progress lines
