@@ -277,6 +277,7 @@ class FixedTimeController:
         # [psi_k Z_j, |Z_j|^2] per node, then their pairwise sums over the 256 nodes (np.add.reduce)
         self._gram_products = np.empty((m, R + 1, N_NODES))
         self._gram = np.empty((m, R + 1))
+        self._gram_flat = self._gram.reshape(-1)      # a view: read with one tolist()
         if self._shared:
             self._pick = itemgetter(0, 1, 3, 4, 2, 2, 5, 5)      # flat gram -> nn_0..3, zz_0..3
         else:
@@ -421,7 +422,7 @@ class FixedTimeController:
         products = self._gram_products
         np.multiply(buf, Zb, out=products)                   # psi_k Z_j and Z_j Z_j, per node
         np.add.reduce(products, axis=2, out=self._gram)      # pairwise sums over the nodes
-        n0, n1, n2, n3, z0, z1, z2, z3 = self._pick(self._gram.reshape(-1).tolist())
+        n0, n1, n2, n3, z0, z1, z2, z3 = self._pick(self._gram_flat.tolist())
         nn = [n0, n1, n2, n3]
         self._held_zz = zz = [z0, z1, z2, z3]
         self._held_nn = nn
@@ -586,7 +587,7 @@ class FixedTimeController:
         """[psi_0 . Z, .., psi_3 . Z, |Z_j(0)|^2, .., |Z_j(3)|^2] of a buffer, summed as compute sums."""
         np.multiply(view[0], view[2], out=self._gram_products)
         np.add.reduce(self._gram_products, axis=2, out=self._gram)
-        return list(self._pick(self._gram.reshape(-1).tolist()))
+        return list(self._pick(self._gram_flat.tolist()))
 
     def _set_step(self, dt: float) -> None:
         """Per-row constants of advance that depend on dt only (those of _cubic_root)."""

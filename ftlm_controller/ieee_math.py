@@ -127,7 +127,7 @@ _SIGN = 1 << 63
 _ABS = (1 << 63) - 1
 _MIN_NORMAL_BITS = 0x0010000000000000
 _TWO_54 = float.fromhex("0x1p54")
-_TWO_52 = float.fromhex("0x1p52")
+_TWO_53 = float.fromhex("0x1p53")
 _TWO_M52 = float.fromhex("0x1p-52")
 _SQRT_HALF = float.fromhex("0x1.6a09e667f3bcdp-1")      # sqrt(1/2) rounded: log1p's split point
 _SPLIT_17 = float((1 << 36) + 1)                       # Veltkamp's splitter: t = y rounded to 17 bits
@@ -185,11 +185,11 @@ def cbrt(x: float) -> float:
     if not 0.0 < ax < _INF:
         return x                                        # +-0, +-inf, NaN as they are
     fr, e = frexp(ax)                                   # |x| = fr 2^e, fr in [1/2, 1), subnormals too: exact
-    q = (e - 1) // 3
-    s = e - 1 - 3 * q                                   # 0, 1 or 2
+    q, s = divmod(e - 1, 3)                             # s = 0, 1 or 2
     m = ldexp(fr, s + 1)                                # |x| / 2^(3q), in [1, 8): exact
-    # y0: the bits of m less the bits of 1, divided by 3, as the bits of a number in [1, 2)
-    y = 1.0 + ((s << 52) + int((fr + fr - 1.0) * _TWO_52)) // 3 * _TWO_M52
+    # y0: the bits of m less the bits of 1 (s 2^52 + (2 fr - 1) 2^52, fr 2^53 an integer),
+    # divided by 3, as the bits of a number in [1, 2)
+    y = 1.0 + (((s - 1) << 52) + int(fr * _TWO_53)) // 3 * _TWO_M52
     y = y - (y - m / (y * y)) / 3.0
     y = y - (y - m / (y * y)) / 3.0
     v = y * _SPLIT_17

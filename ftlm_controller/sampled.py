@@ -234,8 +234,9 @@ class ComputationDelay:
     def compute(self, theta, dtheta, theta_d, dtheta_d, ddtheta_d, alpha=(0.0, 0.0), dalpha=(0.0, 0.0)):
         if self.uses_deflection:
             theta, dtheta = self.law.fed_output(theta, dtheta, alpha, dalpha)
-        self._inputs = tuple(float(v) for v in (theta[0], theta[1], dtheta[0], dtheta[1], theta_d[0], theta_d[1],
-                                                dtheta_d[0], dtheta_d[1], ddtheta_d[0], ddtheta_d[1]))
+        self._inputs = (float(theta[0]), float(theta[1]), float(dtheta[0]), float(dtheta[1]), float(theta_d[0]),
+                        float(theta_d[1]), float(dtheta_d[0]), float(dtheta_d[1]), float(ddtheta_d[0]),
+                        float(ddtheta_d[1]))
         return self._applied
 
     def predict(self, inputs, h: float) -> tuple:
