@@ -6,8 +6,8 @@ straight into the current block of a writer (:class:`BlockWriter`: ``room()`` sa
 output columns (:class:`RowLayout`) and keeps, formats or encodes them:
 
 * :class:`MemoryWriter`: the rows as one array (``Simulation.run()`` without an output);
-* :class:`CsvWriter`: fmpy's CSV, formatted on a helper thread (ftlm_cosim.result_rows);
-* :class:`ParquetWriter`: float64 columns in Parquet row groups (pyarrow).
+* :class:`CsvWriter`: fmpy's CSV, formatted on a helper thread (ftlm_cosim.result_rows, compiled);
+* :class:`ParquetWriter`: float64 columns in Parquet row groups (pyarrow, the parquet extra).
 
 Files go through ftlm_io.atomic.RecordFile (exclusive temporary file under the output's lock,
 renamed on success; on failure kept as ``<stem>.ftlm-partial<suffix>``, see :func:`partial_path`).
@@ -114,12 +114,12 @@ class CsvWriter(BlockWriter):
     it has at least one row) and the previous output, if any, is left untouched.
 
     Formatting the floats is the expensive part of recording: a full block is formatted
-    by pyarrow (ftlm_cosim.result_rows) on one helper thread while the loop steps on; the
-    formatted blocks are written here, in order, by the thread that steps (so the file is
-    only ever touched by it). At most ``MAX_PENDING`` blocks wait for formatting (0.5 MB
-    each at 63 columns): a loop faster than the formatter waits for it instead of filling
-    the memory. pyarrow's first cast in a process sets up its kernels (~10 ms): the
-    formatter thread does that first, while the loop fills the queue.
+    by the compiled formatter (ftlm_cosim.result_rows, without the GIL) on one helper thread
+    while the loop steps on; the formatted blocks are written here, in order, by the thread
+    that steps (so the file is only ever touched by it). At most ``MAX_PENDING`` blocks wait
+    for formatting (0.5 MB each at 63 columns): a loop faster than the formatter waits for it
+    instead of filling the memory. The formatter thread first sets up the library's prototypes,
+    while the loop fills the queue.
     """
 
     MAX_PENDING = 8
@@ -257,7 +257,8 @@ def _cut_back(record_file, size: int, records: int) -> None:
 
 
 class ParquetWriter(BlockWriter):
-    """The same columns as the CSV (float64, the CSV's names) in a Parquet file (pyarrow).
+    """The same columns as the CSV (float64, the CSV's names) in a Parquet file (pyarrow: the
+    parquet extra; without it, one FtlmError line naming it, before any file is created).
 
     Binary doubles: nothing to format, exact by construction, about a third of the CSV's
     size. Row groups of ``ROW_GROUP_ROWS`` rows, through the same RecordFile as the CSV
@@ -272,11 +273,12 @@ class ParquetWriter(BlockWriter):
     ROW_GROUP_ROWS = 65536
 
     def __init__(self, path, columns, layout, inputs=()):
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
         from ftlm_io.atomic import RecordFile
+        from ftlm_io.extras import require
 
+        what = f"the Parquet result {path}"
+        pa = require("pyarrow", "parquet", what)
+        pq = require("pyarrow.parquet", "parquet", what)
         self.final = Path(path)
         self.partial = partial_path(self.final)
         self._file = RecordFile(self.final, inputs=inputs, what="result Parquet file", partial=self.partial)

@@ -1,5 +1,5 @@
-"""Result files (issue 17, item 2): fmpy's CSV format with exact floats, formatted by pyarrow on
-a thread, and the same columns in Parquet. Every value must read back as the same double.
+"""Result files: fmpy's CSV format with exact floats, formatted by the compiled formatter on a
+thread, and the same columns in Parquet. Every value must read back as the same double.
 """
 from __future__ import annotations
 
