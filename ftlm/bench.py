@@ -117,16 +117,21 @@ def _worker(spec: dict) -> dict:
 # clock starts like the other tools' modules: the wall is the call, not the imports
 _FTLM_RUN_MODULES = ("fmpy.fmi2", "fmpy.validation", "ssp.package", "ssp.writer", "ftlm_io.atomic",
                      "ftlm_cosim.master", "ftlm_cosim.fmu_log", "ftlm_cosim.result_rows", "concurrent.futures")
-_OUTPUT_MODULES = {".csv": ("pyarrow.csv", "pyarrow._compute"), ".parquet": ("pyarrow.parquet",), None: ()}
+# (the CSV's formatter is compiled, in the stepping loop's library; Parquet is the parquet extra's)
+_OUTPUT_MODULES = {".csv": (), ".parquet": ("pyarrow.parquet",), None: ()}
 
 
 def _case_ftlm(spec):
     import importlib
 
+    from ftlm_io.extras import require
+
     suffix = OUTPUT_SUFFIX[spec["case"]]
     t0 = time.perf_counter()
-    for name in _FTLM_RUN_MODULES + _OUTPUT_MODULES[suffix]:
+    for name in _FTLM_RUN_MODULES:
         importlib.import_module(name)
+    for name in _OUTPUT_MODULES[suffix]:
+        require(name, "parquet", f"ftlm bench's {spec['case']}")
     imports = time.perf_counter() - t0
     import numpy as np
 

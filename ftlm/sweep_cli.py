@@ -132,6 +132,7 @@ def run(args) -> int:
         spec.output = args.output
     report = run_sweep(spec, **common)
     say(str(report))
-    say(f"wrote {spec.output / 'runs.csv'}, runs.parquet, {report.summary_path.name}"
+    parquet = ", runs.parquet" if report.parquet_path is not None else ""
+    say(f"wrote {spec.output / 'runs.csv'}{parquet}, {report.summary_path.name}"
         + (f", {report.plot_path.name}" if report.plot_path else ""))
     return 0

@@ -16,7 +16,8 @@
 * **Results**: ``<output>/runs.csv`` appended as runs finish (one row per run;
   never rewritten: a re-run appends a newer row, the last row of a run id
   counts), ``runs.parquet`` rewritten atomically from the rows at checkpoints
-  and at the end (deduplicated, in spec order), ``summary.md`` and
+  and at the end (deduplicated, in spec order; with the parquet extra, else a
+  line says it is not written), ``summary.md`` and
   ``boxplots.png`` at the end.  A run id already in ``runs.csv`` is skipped
   (``--retry-failed``: re-run failed/timeout ones). The folder is locked
   (ftlm_io.atomic): a second sweep into it fails at once naming this one.
@@ -347,7 +348,14 @@ class ResultStore:
             rows.sort(key=lambda r: (order.get(r["run_id"], len(order)), r["run_id"]))
         return rows
 
-    def write_parquet(self, order=None):
+    def write_parquet(self, order=None) -> bool:
+        """Rewrite runs.parquet from the rows. Without pyarrow (the parquet extra) nothing is
+        written and False returned (runs.csv holds the same rows); an earlier runs.parquet,
+        now out of date, is removed."""
+        if not parquet_available():
+            with contextlib.suppress(FileNotFoundError):
+                self.parquet.unlink()
+            return False
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -370,6 +378,16 @@ class ResultStore:
         table = pa.table(arrays, metadata={"ftlm_version": version()})
         with replacing(self.parquet, what="sweep results", lock=False) as tmp, open(tmp, "wb") as f:   # folder locked
             pq.write_table(table, f)   # a file, not a path: pyarrow refuses a path that is not UTF-8
+        return True
+
+
+def parquet_available() -> bool:
+    """pyarrow, which writes runs.parquet, is installed (the parquet extra)."""
+    try:
+        import pyarrow.parquet  # noqa: F401
+    except ImportError:
+        return False
+    return True
 
 
 def read_rows(folder) -> list[dict]:
@@ -627,6 +645,7 @@ class SweepReport:
     def __init__(self, folder, total, skipped, counts, wall, rows, summary_path, plot_path):
         self.folder, self.total, self.skipped, self.counts = folder, total, skipped, counts
         self.wall, self.rows, self.summary_path, self.plot_path = wall, rows, summary_path, plot_path
+        self.parquet_path = None   # runs.parquet once written (it needs the parquet extra)
 
     def __str__(self):
         c = self.counts
@@ -732,6 +751,9 @@ def _run(spec, runs, store, order, workers, scheduler, timeout, retry_failed, qu
             f"{workers} local worker process(es)"
         sys.stderr.write(f"ftlm sweep: {len(runs)} runs, {len(done_ids)} already in {store.csv}, "
                          f"{len(todo)} to run on {where}\n")
+    if not parquet_available():   # said also when quiet: a file the folder would otherwise have
+        sys.stderr.write(f"ftlm sweep: {store.parquet} is not written: it needs pyarrow, which comes with the "
+                         "parquet extra: pip install 'ftlm[parquet]' (runs.csv holds the same runs)\n")
     last_checkpoint = [time.monotonic()]
 
     def on_done(run: RunSpec, result: dict):
@@ -760,7 +782,7 @@ def _run(spec, runs, store, order, workers, scheduler, timeout, retry_failed, qu
             if backend is not None:
                 backend.close()
         finally:
-            store.write_parquet(order)
+            wrote_parquet = store.write_parquet(order)
     wall = time.perf_counter() - wall0
     rows = [row for row in store.ordered(order) if row["run_id"] in order]
     summary = spec.output / "summary.md"
@@ -768,6 +790,7 @@ def _run(spec, runs, store, order, workers, scheduler, timeout, retry_failed, qu
     plot = write_boxplots(rows, spec.output / "boxplots.png", title=spec.source)
     report = SweepReport(spec.output, len(runs), len(done_ids), progress.counts, wall, rows, summary, plot)
     report.startup = startup   # worker start-up (spawn, imports, FMU instantiation) before the first run
+    report.parquet_path = store.parquet if wrote_parquet else None
     return report
 
 

@@ -1,9 +1,9 @@
 """What an optional feature needs, and the one line that says which extra brings it.
 
 The core install (``pip install ftlm``) carries what building and running our FMUs and SSPs
-needs; batch work on a Dask cluster comes with ``ftlm[batch]`` and the tests' tools with
-``ftlm[test]``. A command that needs a missing extra says so in one line instead of a
-traceback.
+needs (the result CSV included); Parquet result files come with ``ftlm[parquet]`` (pyarrow),
+batch work on a Dask cluster with ``ftlm[batch]`` and the tests' tools with ``ftlm[test]``. A
+command that needs a missing extra says so in one line instead of a traceback.
 """
 from __future__ import annotations
 
