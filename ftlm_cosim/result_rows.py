@@ -60,23 +60,22 @@ def arrow_table(columns_first: np.ndarray, names):
     return pa.Table.from_arrays([pa.array(c) for c in columns_first], names=list(names))
 
 
-def format_csv_rows(columns_first: np.ndarray) -> bytearray:
-    """The CSV lines (no header) of the rows whose columns are ``columns_first`` (columns x rows)."""
+def format_csv_rows(columns_first: np.ndarray) -> memoryview:
+    """The CSV lines (no header) of the rows whose columns are ``columns_first`` (columns x rows),
+    as a bytes-like view (``bytes()`` of it for a bytes object): no copy of the text is made."""
     columns = np.ascontiguousarray(columns_first, dtype=np.float64)
     ncol, nrow = columns.shape
     if ncol == 0 or nrow == 0:
-        return bytearray()
+        return memoryview(b"")
     capacity = (MAX_TEXT + 1) * ncol * nrow   # each value's text and its separator
-    out = bytearray(capacity)
+    # not zeroed (the formatter writes every byte it reports): ~15 % of the formatting time here
+    out = np.empty(capacity, np.uint8)
     scratch = np.empty(3 * ncol, np.int64)
-    view = ctypes.c_char.from_buffer(out)   # an export of out: released below, before out shrinks
-    written = _library().ftlm_csv_rows(columns.ctypes.data, ncol, nrow, ctypes.addressof(view), capacity,
+    written = _library().ftlm_csv_rows(columns.ctypes.data, ncol, nrow, out.ctypes.data, capacity,
                                        scratch.ctypes.data)
-    del view
     if written < 0:   # cannot happen with the capacity above; a wrong result must not go unnoticed
         raise RuntimeError(f"the CSV formatter refused {ncol} x {nrow} values in {capacity} bytes")
-    del out[written:]
-    return out
+    return memoryview(out[:written])
 
 
 def format_doubles(values) -> list[str]:

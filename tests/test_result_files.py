@@ -44,7 +44,7 @@ def test_every_value_reads_back_as_the_same_double_with_the_shortest_digits():
     rng = np.random.default_rng(17)
     values = _awkward_doubles(rng, 6000)
     rows = values.reshape(1000, 6)
-    text = format_csv_rows(np.ascontiguousarray(rows.T)).decode("ascii")
+    text = bytes(format_csv_rows(np.ascontiguousarray(rows.T))).decode("ascii")
     lines = text.split("\n")
     assert lines[-1] == "" and len(lines) == 1001            # one line per row, each ended by \n
     parsed = np.array([[float(x) for x in line.split(",")] for line in lines[:-1]])
@@ -64,7 +64,7 @@ def test_repeated_columns_are_formatted_once_and_written_each_time():
     a = np.array([0.1, -0.0, 0.0, 3.0])
     b = np.array([0.0, 0.0, -0.0, 3.0])                     # differs from a only in the signs of zero
     c = np.array([1e-7, 2.5, np.inf, -1.0])
-    text = format_csv_rows(np.array([a, b, a, c, b, c, c])).decode()
+    text = bytes(format_csv_rows(np.array([a, b, a, c, b, c, c]))).decode()
     assert text == ("0.1,0,0.1,1e-7,0,1e-7,1e-7\n-0,0,-0,2.5,0,2.5,2.5\n"
                     "0,-0,0,inf,-0,inf,inf\n3,3,3,-1,3,-1,-1\n")
     assert format_csv_rows(np.empty((3, 0))) == b""
@@ -75,7 +75,7 @@ def test_blocks_with_interleaved_repeats_read_back_bit_for_bit():
     distinct = _awkward_doubles(rng, 9 * 50).reshape(9, 50)
     order = rng.integers(0, 9, 40)                           # 40 columns, repeats anywhere
     columns = distinct[order]
-    lines = format_csv_rows(columns).decode().splitlines()
+    lines = bytes(format_csv_rows(columns)).decode().splitlines()
     parsed = np.array([[float(x) for x in line.split(",")] for line in lines]).T
     nan = np.isnan(columns)
     assert np.array_equal(np.isnan(parsed), nan)
