@@ -93,3 +93,21 @@ def test_a_sweep_without_pyarrow_keeps_runs_csv_and_drops_an_outdated_runs_parqu
         store.close()
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["runs.csv"]
     assert (tmp_path / "out" / "runs.csv").read_text().splitlines() == ["run_id,index,x", "a,0,0.25"]
+
+
+def test_the_readmes_lean_install_names_every_core_dependency():
+    """The README's install without fmpy's unused requirements (cmake and three more) installs
+    every other core dependency, and fmpy itself with --no-deps."""
+    import re
+
+    def name(requirement):
+        return re.split(r"[<>=!;\[ ]", requirement, maxsplit=1)[0].strip().lower()
+
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    core = {name(d) for d in project["dependencies"]}
+    lines = [line for line in (ROOT / "README.md").read_text().splitlines() if line.startswith(".venv/bin/pip install ")]
+    with_deps = next(line for line in lines if "pythonfmu==" in line and "--no-deps" not in line)
+    without = next(line for line in lines if "--no-deps" in line)
+    quoted = lambda line: {name(r) for r in re.findall(r"'([^']+)'", line.partition("#")[0])}   # noqa: E731
+    assert quoted(with_deps) == core - {"fmpy"}
+    assert "fmpy" in quoted(without) and " . " in without and not {"cmake", "nbformat"} & quoted(without)
