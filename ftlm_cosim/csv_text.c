@@ -131,33 +131,59 @@ static const char DIGIT_PAIRS[] =
     "40414243444546474849505152535455565758596061626364656667686970717273747576777879"
     "8081828384858687888990919293949596979899";
 
-/* the decimal digits of f > 0 (no leading zeros) written to out; their count */
-static int write_digits(uint64_t f, char *out)
+static const uint64_t POW10[] = {
+    UINT64_C(1), UINT64_C(10), UINT64_C(100), UINT64_C(1000), UINT64_C(10000), UINT64_C(100000),
+    UINT64_C(1000000), UINT64_C(10000000), UINT64_C(100000000), UINT64_C(1000000000),
+    UINT64_C(10000000000), UINT64_C(100000000000), UINT64_C(1000000000000), UINT64_C(10000000000000),
+    UINT64_C(100000000000000), UINT64_C(1000000000000000), UINT64_C(10000000000000000),
+    UINT64_C(100000000000000000), UINT64_C(1000000000000000000)};
+
+/* the number of decimal digits of 0 < f < 10^19: from its bit length (log10(2) ~ 1233 / 4096, low
+   by at most one), then one comparison */
+static inline int digit_count(uint64_t f)
 {
-    char buffer[20];
-    char *end = buffer + sizeof buffer, *p = end;
-    while (f >= 100) {
-        uint64_t pair = f % 100;
-        f /= 100;
-        p -= 2;
-        memcpy(p, DIGIT_PAIRS + 2 * pair, 2);
-    }
-    if (f >= 10) {
-        p -= 2;
-        memcpy(p, DIGIT_PAIRS + 2 * f, 2);
-    } else {
-        *--p = (char)('0' + f);
-    }
-    int n = (int)(end - p);
-    memcpy(out, p, (size_t)n);
-    return n;
+#if defined(__GNUC__) || defined(__clang__)
+    int bit_length = 64 - __builtin_clzll(f);
+#else
+    int bit_length = 0;
+    for (uint64_t rest = f; rest; rest >>= 1)
+        bit_length++;
+#endif
+    int n = (bit_length * 1233) >> 12;   /* floor(log10(2^(bit_length - 1))) + 1 or one less */
+    return n + (f >= POW10[n]);
 }
 
-/* v's text as the result CSV spells it (see the top of this file); its length, at most FTLM_MAX_TEXT */
-size_t ftlm_double_text(double v, char *out)
+/* the n decimal digits of f (n = digit_count(f)) into out[0 .. n-1]: eight at a time in 32-bit
+   arithmetic, two at a time from the table */
+static inline void write_digits(uint64_t f, int n, char *out)
 {
-    uint64_t bits;
-    memcpy(&bits, &v, sizeof bits);
+    char *p = out + n;
+    while (f >= 100000000) {
+        uint32_t eight = (uint32_t)(f % 100000000);
+        f /= 100000000;
+        uint32_t high = eight / 10000, low = eight % 10000;
+        memcpy(p - 2, DIGIT_PAIRS + 2 * (low % 100), 2);
+        memcpy(p - 4, DIGIT_PAIRS + 2 * (low / 100), 2);
+        memcpy(p - 6, DIGIT_PAIRS + 2 * (high % 100), 2);
+        memcpy(p - 8, DIGIT_PAIRS + 2 * (high / 100), 2);
+        p -= 8;
+    }
+    uint32_t rest = (uint32_t)f;
+    while (rest >= 100) {
+        memcpy(p - 2, DIGIT_PAIRS + 2 * (rest % 100), 2);
+        rest /= 100;
+        p -= 2;
+    }
+    if (rest >= 10)
+        memcpy(p - 2, DIGIT_PAIRS + 2 * rest, 2);
+    else
+        p[-1] = (char)('0' + rest);
+}
+
+/* the text of the double with these bits, as the result CSV spells it (see the top of this file);
+   its length, at most FTLM_MAX_TEXT */
+static inline size_t double_text(uint64_t bits, char *out)
+{
     char *p = out;
     uint64_t magnitude = bits & ~(UINT64_C(1) << 63);
     if (magnitude >= UINT64_C(0x7ff0000000000000)) {
@@ -179,50 +205,51 @@ size_t ftlm_double_text(double v, char *out)
     uint64_t f;
     int e;
     shortest_decimal(magnitude, &f, &e);
-    /* trailing zeros move into the exponent (the candidates carry up to 17 of them) */
-    if (f % UINT64_C(10000000000000000) == 0) { f /= UINT64_C(10000000000000000); e += 16; }
-    if (f % 100000000 == 0) { f /= 100000000; e += 8; }
-    if (f % 10000 == 0) { f /= 10000; e += 4; }
-    if (f % 100 == 0) { f /= 100; e += 2; }
-    if (f % 10 == 0) { f /= 10; e += 1; }
-    char digits[20];
-    int n = write_digits(f, digits);
+    /* trailing zeros move into the exponent (the candidates carry up to 17 of them): 16, 8, 4, 2
+       and 1 at a time, which removes any count of them up to 31 */
+    if (f % 10 == 0) {
+        if (f % UINT64_C(10000000000000000) == 0) { f /= UINT64_C(10000000000000000); e += 16; }
+        if (f % 100000000 == 0) { f /= 100000000; e += 8; }
+        if (f % 10000 == 0) { f /= 10000; e += 4; }
+        if (f % 100 == 0) { f /= 100; e += 2; }
+        if (f % 10 == 0) { f /= 10; e += 1; }
+    }
+    int n = digit_count(f);
     int x = e + n - 1;   /* the exponent of the first digit: v = d.ddd * 10^x */
     if (x >= -6 && x < 10) {
         if (x < 0) {                     /* 0.000ddd */
-            *p++ = '0';
-            *p++ = '.';
-            for (int i = -1; i > x; i--)
-                *p++ = '0';
-            memcpy(p, digits, (size_t)n);
+            p[0] = '0';
+            p[1] = '.';
+            memset(p + 2, '0', (size_t)(-x - 1));
+            p += 1 - x;
+            write_digits(f, n, p);
             p += n;
         } else if (x >= n - 1) {         /* ddd000, no point */
-            memcpy(p, digits, (size_t)n);
-            p += n;
-            for (int i = n - 1; i < x; i++)
-                *p++ = '0';
-        } else {                         /* dd.ddd */
-            memcpy(p, digits, (size_t)(x + 1));
+            write_digits(f, n, p);
+            memset(p + n, '0', (size_t)(x - n + 1));
             p += x + 1;
-            *p++ = '.';
-            memcpy(p, digits + x + 1, (size_t)(n - x - 1));
-            p += n - x - 1;
+        } else {                         /* dd.ddd: the digits one place on, the first x + 1 moved back */
+            write_digits(f, n, p + 1);
+            memmove(p, p + 1, (size_t)(x + 1));
+            p[x + 1] = '.';
+            p += n + 1;
         }
         return (size_t)(p - out);
     }
-    *p++ = digits[0];
+    write_digits(f, n, p + 1);           /* d.ddd: the first digit moved before the point */
+    p[0] = p[1];
     if (n > 1) {
-        *p++ = '.';
-        memcpy(p, digits + 1, (size_t)(n - 1));
-        p += n - 1;
+        p[1] = '.';
+        p += n + 1;
+    } else {
+        p += 1;
     }
     *p++ = 'e';
     *p++ = x < 0 ? '-' : '+';
     int ax = x < 0 ? -x : x;
     if (ax >= 100) {
         *p++ = (char)('0' + ax / 100);
-        ax %= 100;
-        memcpy(p, DIGIT_PAIRS + 2 * ax, 2);
+        memcpy(p, DIGIT_PAIRS + 2 * (ax % 100), 2);
         p += 2;
     } else if (ax >= 10) {
         memcpy(p, DIGIT_PAIRS + 2 * ax, 2);
@@ -233,55 +260,74 @@ size_t ftlm_double_text(double v, char *out)
     return (size_t)(p - out);
 }
 
+static inline uint64_t bits_of(double v)
+{
+    uint64_t bits;
+    memcpy(&bits, &v, sizeof bits);
+    return bits;
+}
+
+/* v's text as the result CSV spells it; its length, at most FTLM_MAX_TEXT */
+size_t ftlm_double_text(double v, char *out)
+{
+    return double_text(bits_of(v), out);
+}
+
 /* n values' texts one after the other into out (room for FTLM_MAX_TEXT * n bytes); ends[i]: where the text
  * of values[i] ends. Returns the bytes written. */
 size_t ftlm_double_texts(const double *values, size_t n, char *out, int64_t *ends)
 {
     size_t at = 0;
     for (size_t i = 0; i < n; i++) {
-        at += ftlm_double_text(values[i], out + at);
+        at += double_text(bits_of(values[i]), out + at);
         ends[i] = (int64_t)at;
     }
     return at;
 }
 
-/* The CSV lines of nrow rows of ncol columns: columns[j * nrow + r] is row r's value in column j
- * (each column contiguous, as the writer selects them). Values separated by ",", each line ended
- * by "\n", nothing quoted (numbers have no comma, quote or line break).
+/* The CSV lines of nrow rows of ncol columns: row r's value in column j is
+ * values[r * row_stride + column_at[j]] (the writer's block as the loop recorded it, row by row,
+ * column_at the recorded column of each output column; or columns one after the other: row_stride
+ * 1, column_at[j] = j * nrow). Values separated by ",", each line ended by "\n", nothing quoted
+ * (numbers have no comma, quote or line break).
  *
- * A column bit for bit equal to an earlier one (an input beside the output that drives it, a
- * constant) is formatted once per row and copied. scratch: 3 * ncol int64 (the column each column
- * repeats, or -1; where its text starts in the current line; its length). capacity: the room at
- * out, at least (FTLM_MAX_TEXT + 1) * ncol * nrow (each value's text and its separator). Returns the bytes written,
- * or -1 when the room is too small (nothing written then).
+ * A column bit for bit equal to an earlier one over these rows (an input beside the output that
+ * drives it, a constant, a column chosen twice) is formatted once per row and copied. scratch:
+ * 3 * ncol int64 (the column each column repeats, or -1; where its text starts in the current
+ * line; its length). capacity: the room at out, at least (FTLM_MAX_TEXT + 1) * ncol * nrow (each
+ * value's text and its separator). Returns the bytes written, or -1 when the room is too small
+ * (nothing written then).
  */
-int64_t ftlm_csv_rows(const double *columns, size_t ncol, size_t nrow, char *out, size_t capacity,
-                      int64_t *scratch)
+int64_t ftlm_csv_rows(const double *values, size_t nrow, ptrdiff_t row_stride, size_t ncol,
+                      const int64_t *column_at, char *out, size_t capacity, int64_t *scratch)
 {
     if (ncol == 0 || nrow == 0)
         return 0;
     if (capacity / (FTLM_MAX_TEXT + 1) / ncol < nrow)
         return -1;
     int64_t *same = scratch, *start = scratch + ncol, *length = scratch + 2 * ncol;
-    size_t bytes = nrow * sizeof(double);
     for (size_t j = 0; j < ncol; j++) {
         same[j] = -1;
-        const double *cj = columns + j * nrow;
-        for (size_t i = 0; i < j; i++) {
-            if (same[i] < 0 && memcmp(columns + i * nrow, cj, bytes) == 0) {   /* bits: -0 and 0 differ */
+        for (size_t i = 0; i < j && same[j] < 0; i++) {
+            if (same[i] >= 0)
+                continue;
+            size_t r = 0;   /* bits: -0 and 0 differ, NaN payloads too */
+            while (r < nrow && bits_of(values[(ptrdiff_t)r * row_stride + column_at[i]]) ==
+                               bits_of(values[(ptrdiff_t)r * row_stride + column_at[j]]))
+                r++;
+            if (r == nrow)
                 same[j] = (int64_t)i;
-                break;
-            }
         }
     }
     char *p = out;
     for (size_t r = 0; r < nrow; r++) {
+        const double *row = values + (ptrdiff_t)r * row_stride;
         char *line = p;
         for (size_t j = 0; j < ncol; j++) {
             int64_t from = same[j];
             size_t len;
             if (from < 0) {
-                len = ftlm_double_text(columns[j * nrow + r], p);
+                len = double_text(bits_of(row[column_at[j]]), p);
             } else {
                 len = (size_t)length[from];
                 memcpy(p, line + start[from], len);

@@ -12,8 +12,9 @@ digits and with pyarrow's, tests/test_result_files.py the round trip bit for bit
 
 Formatting is the expensive part of recording; the compiled formatter runs without the GIL
 (ctypes releases it), so the master formats one block of rows on a thread while it steps the
-next (ftlm_cosim.result_writers.CsvWriter). A column whose values are bit-identical to an earlier
-column's in the block is formatted once per row and copied.
+next (ftlm_cosim.result_writers.CsvWriter), reading the block as the loop recorded it. A column
+whose values are bit-identical to an earlier column's in the block is formatted once per row and
+copied.
 
 The formatter lives in the master's compiled library (ftlm_cosim/_stepping, built by setup.py
 from stepping.c and csv_text.c): no pyarrow is needed for the CSV; Parquet needs the parquet extra.
@@ -24,7 +25,8 @@ import ctypes
 
 import numpy as np
 
-__all__ = ["csv_header", "format_csv_rows", "format_doubles", "arrow_table", "warm_up", "MAX_TEXT"]
+__all__ = ["csv_header", "format_csv_rows", "format_block_rows", "format_doubles", "arrow_table", "warm_up",
+           "MAX_TEXT"]
 
 MAX_TEXT = 25   # the longest text of a double: "-0.00000" and 17 digits (csv_text.c's FTLM_MAX_TEXT)
 
@@ -38,8 +40,8 @@ def _library():
     lib = library()
     if not _PROTOTYPED:
         lib.ftlm_csv_rows.restype = ctypes.c_int64
-        lib.ftlm_csv_rows.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_size_t, ctypes.c_void_p,
-                                      ctypes.c_size_t, ctypes.c_void_p]
+        lib.ftlm_csv_rows.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_ssize_t, ctypes.c_size_t,
+                                      ctypes.c_void_p, ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p]
         lib.ftlm_double_texts.restype = ctypes.c_size_t
         lib.ftlm_double_texts.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_void_p, ctypes.c_void_p]
         _PROTOTYPED.append(True)
@@ -65,14 +67,31 @@ def format_csv_rows(columns_first: np.ndarray) -> memoryview:
     as a bytes-like view (``bytes()`` of it for a bytes object): no copy of the text is made."""
     columns = np.ascontiguousarray(columns_first, dtype=np.float64)
     ncol, nrow = columns.shape
+    return _csv_rows(columns, nrow, 1, np.arange(ncol, dtype=np.int64) * nrow)
+
+
+def format_block_rows(block: np.ndarray, n: int, column_at: np.ndarray) -> memoryview:
+    """The CSV lines of the first ``n`` rows of a writer's block (C order, one recorded row per
+    row), output column j being the block's column ``column_at[j]``: read where the loop recorded
+    them, without selecting the columns first."""
+    if block.dtype != np.float64 or not block.flags.c_contiguous or not 0 <= n <= len(block):
+        raise ValueError("format_block_rows: a C-order float64 block and at most its rows")
+    column_at = np.ascontiguousarray(column_at, dtype=np.int64)
+    if column_at.size and not (0 <= column_at.min() and column_at.max() < block.shape[1]):
+        raise ValueError("format_block_rows: a column outside the block")
+    return _csv_rows(block, n, block.shape[1], column_at)
+
+
+def _csv_rows(values: np.ndarray, nrow: int, row_stride: int, column_at: np.ndarray) -> memoryview:
+    ncol = len(column_at)
     if ncol == 0 or nrow == 0:
         return memoryview(b"")
     capacity = (MAX_TEXT + 1) * ncol * nrow   # each value's text and its separator
-    # not zeroed (the formatter writes every byte it reports): ~15 % of the formatting time here
+    # not zeroed (the formatter writes every byte it reports)
     out = np.empty(capacity, np.uint8)
     scratch = np.empty(3 * ncol, np.int64)
-    written = _library().ftlm_csv_rows(columns.ctypes.data, ncol, nrow, out.ctypes.data, capacity,
-                                       scratch.ctypes.data)
+    written = _library().ftlm_csv_rows(values.ctypes.data, nrow, row_stride, ncol, column_at.ctypes.data,
+                                       out.ctypes.data, capacity, scratch.ctypes.data)
     if written < 0:   # cannot happen with the capacity above; a wrong result must not go unnoticed
         raise RuntimeError(f"the CSV formatter refused {ncol} x {nrow} values in {capacity} bytes")
     return memoryview(out[:written])

@@ -138,6 +138,7 @@ class CsvWriter(BlockWriter):
         self._file = RecordFile(self.final, inputs=inputs, what="result CSV", partial=self.partial)
         self._layout = layout
         self._ncol = len(columns)
+        self._column_at = np.asarray(layout.col_index, dtype=np.int64)
         self._new_block()
         self.rows = 0
         self.path = None
@@ -159,12 +160,12 @@ class CsvWriter(BlockWriter):
 
     def _hand_off(self):
         if self._n:
-            from .result_rows import format_csv_rows
+            from .result_rows import format_block_rows
 
             block, n = self._block, self._n
             self._new_block()
-            future = self._formatter.submit(lambda: format_csv_rows(self._layout.select_columns(block, n)))
-            self._pending.append((future, n))
+            # the formatter reads the output columns where the loop recorded them (no selected copy)
+            self._pending.append((self._formatter.submit(format_block_rows, block, n, self._column_at), n))
 
     def _write_formatted(self, wait=False, everything=False):
         """Write the formatted blocks at the head of the queue, in order; ``wait``: at least one."""

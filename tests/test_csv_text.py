@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from ftlm_cosim import pow10_table
-from ftlm_cosim.result_rows import MAX_TEXT, format_csv_rows, format_doubles
+from ftlm_cosim.result_rows import MAX_TEXT, format_block_rows, format_csv_rows, format_doubles
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -110,6 +110,25 @@ def test_csv_rows_are_the_texts_joined_and_repeated_columns_are_copied():
     texts = np.array(format_doubles(columns.ravel()), dtype=object).reshape(columns.shape)
     assert text == "".join(",".join(row) + "\n" for row in texts.T)
     assert format_csv_rows(np.empty((3, 0))) == b"" and format_csv_rows(np.empty((0, 3))) == b""
+
+
+def test_a_block_is_formatted_where_the_loop_recorded_it():
+    """The writer's route (format_block_rows: the block row by row, the output columns picked in C)
+    gives the bytes of the selected columns formatted (format_csv_rows)."""
+    from ftlm_cosim.result_writers import RowLayout
+
+    rng = np.random.default_rng(8)
+    layout = RowLayout(7, np.array([0.25, -0.0]), np.array([0, 3, 1, 3, 7, 8, 2, 5, 5, 6]), 40)
+    block = layout.new_block()
+    block[:, :7] = rng.integers(0, 2 ** 64, (40, 7), dtype=np.uint64).view(np.float64)
+    block[:, 2] = block[:, 1]   # an input beside the output that drives it
+    for n in (40, 13, 1, 0):
+        expected = bytes(format_csv_rows(layout.select_columns(block, n)))
+        assert bytes(format_block_rows(block, n, layout.col_index)) == expected
+    with pytest.raises(ValueError):
+        format_block_rows(block, 3, [0, 9])   # no column 9
+    with pytest.raises(ValueError):
+        format_block_rows(np.asfortranarray(block), 3, [0, 1])
 
 
 def test_csv_rows_equal_the_bytes_pyarrow_wrote():
