@@ -47,10 +47,11 @@ static inline uint64_t mul_high(uint64_t a, uint64_t b, uint64_t *low)
 }
 
 /* g * cp / 2^127 rounded to odd (the floor, its lowest bit set when something is left over),
- * g = hi * 2^63 + lo, both halves and cp below 2^63. The product's lowest 64 bits are left out,
- * as the paper's method does: they hold the table's round-up (g is 10^-k plus less than one unit
- * of its 126 bits, which adds at most cp there), so an exact product, a tie between two
- * candidates, stays exact. */
+ * g = hi * 2^63 + lo, both halves and cp below 2^63. The product's lowest 64 bits are left out:
+ * they hold the table's round-up (g is 10^-k plus less than one unit of its 126 bits, which adds
+ * at most cp < 2^63 there), so a product that is exact with 10^-k itself, as at a tie between two
+ * candidates (2^50 + 0.25), stays exact; counting those bits made such ties go to the odd digit
+ * (tests/test_csv_text.py has them). */
 static inline uint64_t scaled_round_odd(uint64_t hi, uint64_t lo, uint64_t cp)
 {
     uint64_t y0, x0;
