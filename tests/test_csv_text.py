@@ -52,8 +52,8 @@ def _check(values, against_repr=True):
     assert max(map(len, texts)) <= MAX_TEXT
     if against_repr:
         finite = np.isfinite(values)
-        wrong = [(r, t) for v, t in zip(values[finite].tolist(), np.array(texts, dtype=object)[finite])
-                 if _digits(r := repr(v)) != _digits(t)]
+        ours = np.array(texts, dtype=object)[finite].tolist()
+        wrong = [(r, t) for r, t in zip(map(repr, values[finite].tolist()), ours) if _digits(r) != _digits(t)]
         assert not wrong, f"{len(wrong)} texts have other digits than repr's, e.g. (repr, ours): {wrong[:5]}"
     return texts
 
