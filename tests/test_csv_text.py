@@ -29,7 +29,11 @@ def _digits(text):
 
 
 def _pyarrow_texts(values):
-    pa = pytest.importorskip("pyarrow")
+    """pyarrow's cast of the doubles to text (the CSV writer's before ours), or None without pyarrow."""
+    try:
+        import pyarrow as pa
+    except ImportError:
+        return None
     try:
         from pyarrow._compute import CastOptions, call_function
     except ImportError:
@@ -43,8 +47,9 @@ def _check(values, against_repr=True):
     texts = format_doubles(values)
     assert len(texts) == len(values)
     expected = _pyarrow_texts(values)
-    wrong = [(repr(float(v)), t, e) for v, t, e in zip(values, texts, expected) if t != e]
-    assert not wrong, f"{len(wrong)} texts differ from pyarrow's, e.g. (value, ours, pyarrow's): {wrong[:5]}"
+    if expected is not None:   # the test extra installs pyarrow; without it the other checks still run
+        wrong = [(repr(float(v)), t, e) for v, t, e in zip(values, texts, expected) if t != e]
+        assert not wrong, f"{len(wrong)} texts differ from pyarrow's, e.g. (value, ours, pyarrow's): {wrong[:5]}"
     nan = np.isnan(values)
     assert all(t == "nan" for t in np.array(texts, dtype=object)[nan])
     back = np.array(texts, dtype=object)[~nan].astype(np.float64)
