@@ -5,10 +5,12 @@
   worker-local cache of :class:`ftlm_cosim.master.Simulation` (one per SSP per worker
   thread: FMUs extracted and instantiated once, ``fmi2Reset`` between runs;
   rebuilt after a failed run so no state leaks into the next one).
-* **Local** (default): ``--workers N`` slots, each a
-  ``concurrent.futures.ProcessPoolExecutor(max_workers=1)``; a run that
-  exceeds ``--timeout`` has its worker process killed (SIGKILL) and the slot
-  replaced by a fresh executor; the other slots go on.
+* **Local** (default): ``--workers N`` worker processes (spawn), each fed through its own
+  pipe and holding two runs: the one it runs and the next, queued, so it never waits for
+  the sweep between runs. A run that exceeds ``--timeout`` (counted from when that run
+  started) has its worker process killed (SIGKILL) and replaced; a worker that dies is
+  reported with the run it was running; the run queued behind it, not started, is run
+  again elsewhere. The other workers go on.
 * **Dask** (``--scheduler ADDRESS``): ``dask.distributed.Client(address)``;
   the SSP bytes are broadcast to the workers (no shared file system needed),
   each Dask worker keeps its Simulations across tasks (same cache); a timed
@@ -43,8 +45,6 @@ import tempfile
 import threading
 import time
 from collections import deque
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
-from concurrent.futures import wait as futures_wait
 from pathlib import Path
 
 import numpy as np
@@ -434,52 +434,124 @@ class _Scratch:
             self._janitor = None
 
 
+def _local_worker(conn, parent_pid, folder, sources):
+    """A local worker process: warm up, then run the tasks the sweep sends, in the order sent.
+
+    Messages to the sweep: ``("ready", pid)`` or ``("failed", reason)`` after warm-up, then
+    ``("done", result, finished)`` per run, ``finished`` being this process's
+    ``time.monotonic()`` after the run (the clock is system-wide, so the sweep can start the
+    next queued run's timeout from it). A task is only read once the previous result is sent,
+    so a run queued behind the one running has not started when this process dies."""
+    _init_local_worker(parent_pid, folder)
+    try:
+        pid = warm(sources)
+    except Exception as e:   # noqa: BLE001 - said by the sweep in one line
+        conn.send(("failed", " ".join(str(e).split()) or type(e).__name__))
+        return
+    conn.send(("ready", pid))
+    while True:
+        try:
+            task = conn.recv()
+        except (EOFError, OSError):   # the sweep has gone
+            return
+        if task is None:   # the sweep is done
+            return
+        result = execute(task, sources[task["ssp_key"]])
+        conn.send(("done", result, time.monotonic()))
+
+
+def _death(exitcode) -> str:
+    if exitcode is not None and exitcode < 0:
+        try:
+            return f"killed by {signal.Signals(-exitcode).name}"
+        except ValueError:
+            return f"killed by signal {-exitcode}"
+    return f"exit code {exitcode}" if exitcode is not None else "connection lost"
+
+
 class _Slot:
-    """One local worker: a single-process ProcessPoolExecutor that can be killed and replaced."""
+    """One local worker process and the runs it holds, in the order it runs them: the first
+    is running (since :attr:`started`), the others wait in its pipe (not started)."""
 
     def __init__(self, ctx, sources, folder: Path | None = None):
         self.folder = folder
-        self.ex = ProcessPoolExecutor(max_workers=1, mp_context=ctx, initializer=_init_local_worker,
-                                      initargs=(os.getpid(), None if folder is None else str(folder)))
-        self.warm = self.ex.submit(warm, sources)
-        self.future = None
-        self.run = None
-        self.started = 0.0
-
-    @property
-    def ready(self):
-        return self.future is None and self.warm.done()
-
-    @property
-    def pid(self):
+        self.conn, child = ctx.Pipe(duplex=True)
+        self.process = ctx.Process(target=_local_worker, daemon=True,
+                                   args=(child, os.getpid(), None if folder is None else str(folder), sources))
         try:
-            return self.warm.result(timeout=0) if self.warm.done() else None
-        except Exception:
-            return None
+            self.process.start()
+        finally:
+            child.close()   # only the worker holds its end: its death is an end of file here
+        self.ready = False
+        self.held = deque()    # (run, task, sent at)
+        self.started = 0.0     # time.monotonic() when the first held run started
+
+    def send(self, run, task):
+        now = time.monotonic()
+        self.conn.send(task)
+        if not self.held:
+            self.started = now   # an idle worker starts the run as it arrives
+        self.held.append((run, task, now))
+
+    def finished(self, finished_at: float):
+        """The first held run's result arrived: the next held run started when the worker
+        finished the first (or when it was sent, if that was later)."""
+        run, _, _ = self.held.popleft()
+        if self.held:
+            self.started = max(self.held[0][2], min(finished_at, time.monotonic()))
+        return run
+
+    def receive(self):
+        """The messages waiting from the worker, and whether it has died (after them)."""
+        messages = []
+
+        def drain():
+            try:
+                while self.conn.poll():
+                    messages.append(self.conn.recv())
+            except (EOFError, OSError):
+                return True
+            return False
+
+        dead = drain()
+        if not dead and self.process.exitcode is not None:
+            drain()   # it died after the last poll: everything it sent is in the pipe now
+            dead = True
+        return messages, dead
 
     def kill(self):
-        pid = self.pid
-        procs = list(getattr(self.ex, "_processes", {}) or {})   # pids; fallback when warm-up hung
-        for p in {pid, *procs} - {None}:
-            try:
-                os.kill(p, signal.SIGKILL)
-            except (ProcessLookupError, PermissionError):
-                pass
-        self.ex.shutdown(wait=False, cancel_futures=True)
-        self.remove_folder(procs)
+        with contextlib.suppress(ProcessLookupError, OSError):
+            self.process.kill()
+        self.process.join()   # reaped: a SIGKILLed process may still hold files for a moment
+        self.conn.close()
+        self.remove_folder()
 
-    def remove_folder(self, pids=()):
+    def ask_to_stop(self):
+        """An idle worker exits when it reads ``None``."""
+        with contextlib.suppress(OSError, ValueError):
+            self.conn.send(None)
+
+    def join(self, wait=10.0):
+        """Wait for the worker to exit (after :meth:`ask_to_stop`); killed if it does not."""
+        self.process.join(wait)
+        if self.process.exitcode is None:
+            self.kill()
+        else:
+            self.conn.close()
+
+    def remove_folder(self):
         """Remove this worker's extraction folder (once its process is gone)."""
-        if self.folder is None:
-            return
-        for p in pids:   # reap: a SIGKILLed process may still hold files for a moment
-            with contextlib.suppress(ChildProcessError, OSError):
-                os.waitpid(p, 0)
-        shutil.rmtree(self.folder, ignore_errors=True)
+        if self.folder is not None:
+            shutil.rmtree(self.folder, ignore_errors=True)
 
 
 class LocalBackend:
+    """``workers`` local worker processes, each holding up to ``1 + QUEUED`` runs: the one it
+    runs and the next, already in its pipe, so that it starts the next run as soon as it has
+    sent a result instead of waiting for this process to receive it and send another."""
+
     name = "local"
+    QUEUED = 1   # runs waiting in each worker's pipe behind the one it runs
 
     def __init__(self, workers: int, sources: dict):
         import multiprocessing as mp
@@ -488,52 +560,70 @@ class LocalBackend:
         self.ctx = mp.get_context("spawn")
         self.sources = sources
         self.scratch = _Scratch()
+        self.slots = []
         try:
-            self.slots = [_Slot(self.ctx, sources, self.scratch.new_folder()) for _ in range(workers)]
+            for _ in range(workers):
+                self.slots.append(_Slot(self.ctx, sources, self.scratch.new_folder()))
         except BaseException:
-            self.scratch.close()
+            self.close()
             raise
         self.capacity = workers
 
     def start(self):
-        for s in self.slots:   # surface a warm-up error (e.g. an SSP that does not instantiate)
-            try:
-                s.warm.result()
-            except Exception as e:
-                raise FtlmError(f"worker start-up failed: {' '.join(str(e).split())}") from None
+        """Wait for every worker's warm-up (imports, FMU instantiation); an error is one line."""
+        while not all(s.ready for s in self.slots):
+            self._wait([s for s in self.slots if not s.ready], 1.0)
+            for s in self.slots:
+                if not s.ready:
+                    self._take(s, *s.receive(), None, None)
+
+    def _wait(self, slots, timeout):
+        from multiprocessing.connection import wait
+
+        return wait([s.conn for s in slots] + [s.process.sentinel for s in slots], timeout=timeout)
+
+    def _take(self, s, messages, dead, on_done, tasks):
+        """Handle a worker's messages; True if it died (the caller replaces it)."""
+        for message in messages:
+            if message[0] == "ready":
+                s.ready = True
+            elif message[0] == "failed":
+                raise FtlmError(f"worker start-up failed: {message[1]}")
+            else:   # ("done", result, finished at)
+                on_done(s.finished(message[2]), message[1])
+        if not dead:
+            return False
+        if not s.ready:
+            raise FtlmError(f"worker start-up failed: worker process died ({_death(s.process.exitcode)})")
+        if s.held:   # the run it was running crashed it; the ones queued behind it go back, unstarted
+            run, _, _ = s.held.popleft()
+            tasks.extendleft(reversed([(r, t) for r, t, _ in s.held]))
+            s.held.clear()
+            s.process.join(1.0)
+            on_done(run, {"run_id": run.run_id, "status": "failed",
+                          "error": f"worker process died ({_death(s.process.exitcode)})",
+                          "wall_time_s": time.monotonic() - s.started})
+        return True
 
     def loop(self, tasks: deque, timeout, on_done):
-        while tasks or any(s.future is not None for s in self.slots):
+        while tasks or any(s.held for s in self.slots):
             for s in self.slots:
-                if s.ready and tasks:
-                    run, task = tasks.popleft()
-                    s.run, s.started = run, time.monotonic()
-                    s.future = s.ex.submit(execute, task, self.sources[task["ssp_key"]])
-            busy = [s for s in self.slots if s.future is not None]
-            if not busy:
-                futures_wait([s.warm for s in self.slots], timeout=0.5, return_when=FIRST_COMPLETED)
-                continue
+                while s.ready and tasks and len(s.held) <= self.QUEUED:
+                    s.send(*tasks.popleft())
             wait_for = 1.0
-            if timeout:
-                wait_for = max(0.01, min(wait_for, min(s.started + timeout - time.monotonic() for s in busy)))
-            futures_wait([s.future for s in busy], timeout=wait_for, return_when=FIRST_COMPLETED)
+            running = [s for s in self.slots if s.held]
+            if timeout and running:
+                wait_for = max(0.01, min(wait_for, min(s.started for s in running) + timeout - time.monotonic()))
+            self._wait(self.slots, wait_for)
+            for i, s in enumerate(self.slots):
+                if self._take(s, *s.receive(), on_done, tasks):
+                    self._replace(i)
             now = time.monotonic()
             for i, s in enumerate(self.slots):
-                if s.future is None:
-                    continue
-                if s.future.done():
-                    run = s.run
-                    try:
-                        result = s.future.result()
-                    except Exception as e:   # the worker process died (crash, kill from outside)
-                        result = {"run_id": run.run_id, "status": "failed",
-                                  "error": " ".join(f"worker process died: {type(e).__name__}: {e}".split()),
-                                  "wall_time_s": now - s.started}
-                        self._replace(i)
-                    s.future = None
-                    on_done(run, result)
-                elif timeout and now - s.started > timeout:
-                    run = s.run
+                if timeout and s.held and now - s.started > timeout:
+                    run, _, _ = s.held.popleft()
+                    tasks.extendleft(reversed([(r, t) for r, t, _ in s.held]))   # not started: run elsewhere
+                    s.held.clear()
                     self._replace(i)
                     on_done(run, {"run_id": run.run_id, "status": "timeout",
                                   "error": f"no result after {timeout:g} s: worker process killed and replaced",
@@ -546,10 +636,13 @@ class LocalBackend:
     def close(self):
         try:
             for s in self.slots:
-                if s.future is not None and not s.future.done():
+                if not s.held:
+                    s.ask_to_stop()   # all at once: they exit in parallel
+            for s in self.slots:
+                if s.held:            # interrupted in a run: killed
                     s.kill()
                 else:
-                    s.ex.shutdown(wait=True, cancel_futures=True)
+                    s.join()
         finally:
             self.scratch.close()
 

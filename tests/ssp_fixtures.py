@@ -226,6 +226,23 @@ FAULT_SOURCES = {
                 self.y = t + h
                 return True
     """,
+    # y = t. Sleeps ``seconds`` in its first doStep of every run (t = 0): a slow run that is
+    # otherwise fine (the timeout clock of a run queued behind it must start when it starts).
+    "Sleeper": """
+        import time
+        from pythonfmu import Fmi2Slave, Fmi2Causality, Fmi2Variability, Real
+        class Sleeper(Fmi2Slave):
+            def __init__(self, **kw):
+                super().__init__(**kw)
+                self.seconds = 0.0; self.y = 0.0
+                self.register_variable(Real("seconds", causality=Fmi2Causality.parameter, variability=Fmi2Variability.tunable))
+                self.register_variable(Real("y", causality=Fmi2Causality.output))
+            def do_step(self, t, h):
+                if self.seconds and t < 0.5 * h:
+                    time.sleep(self.seconds)
+                self.y = t + h
+                return True
+    """,
 }
 
 
