@@ -167,7 +167,7 @@ class Bench:
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--runs", type=int, default=600, help="runs per sweep of each pair (split over the SSPs)")
-    p.add_argument("--pairs", type=int, default=3, help="interleaved pairs (1 then 2 workers)")
+    p.add_argument("--pairs", type=int, default=3, help="interleaved pairs (1 then 2 workers; 0: the fit only)")
     p.add_argument("--fit-runs", type=int, nargs="*", default=[50, 200, 800],
                    help="run counts of the fixed-cost fit (none: no fit)")
     p.add_argument("--fit-workers", type=int, default=2)
@@ -186,8 +186,8 @@ def main(argv=None):
             p.error(f"{n} runs: not a positive multiple of the {len(args.ssp)} SSPs")
     if args.fit_runs and len(set(args.fit_runs)) < 2:
         p.error("--fit-runs: at least two different run counts for a line")
-    if args.pairs < 1 or args.cost_repeats < 1:
-        p.error("--pairs and --cost-repeats: at least 1")
+    if args.pairs < 0 or args.cost_repeats < 1 or not (args.pairs or args.fit_runs):
+        p.error("--pairs >= 0 and --cost-repeats >= 1, and pairs or a fit to measure")
 
     bench = Bench(args)
     print(f"# bench_sweep: {time.strftime('%Y-%m-%d %H:%M:%S %Z')}; {args.pairs} pairs of {args.runs} runs x "
@@ -218,6 +218,9 @@ def main(argv=None):
             print(f"  {m['runs']:5d} runs: {m['wall']:.2f} s wall, {m['rate']:.1f} runs/min end to end "
                   f"({m['rate'] / limit:.1%} of the limit), fixed cost {fixed / m['wall']:.0%} of the wall")
 
+    if not pairs:
+        print(f"after: load {load():.2f}")
+        return 0
     print("summary (runs/min end to end; the limit from the cost measured before each pair):")
     print("| pair | 1 worker | 2 workers | speed-up | limit on 2 | 2 workers / limit | load 1 -> 2 |")
     print("|---|---:|---:|---:|---:|---:|---|")

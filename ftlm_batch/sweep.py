@@ -9,8 +9,8 @@
   pipe and holding two runs: the one it runs and the next, queued, so it never waits for
   the sweep between runs. A run that exceeds ``--timeout`` (counted from when that run
   started) has its worker process killed (SIGKILL) and replaced; a worker that dies is
-  reported with the run it was running; the run queued behind it, not started, is run
-  again elsewhere. The other workers go on.
+  reported with the run it was running; the run queued behind it, not started, goes back
+  to the front of the queue (it runs once, on the next free worker). The other workers go on.
 * **Dask** (``--scheduler ADDRESS``): ``dask.distributed.Client(address)``;
   the SSP bytes are broadcast to the workers (no shared file system needed),
   each Dask worker keeps its Simulations across tasks (same cache); a timed
@@ -486,12 +486,17 @@ class _Slot:
         self.held = deque()    # (run, task, sent at)
         self.started = 0.0     # time.monotonic() when the first held run started
 
-    def send(self, run, task):
+    def send(self, run, task) -> bool:
+        """Hand the worker a run; False if it has died (:meth:`receive` then says so)."""
         now = time.monotonic()
-        self.conn.send(task)
+        try:
+            self.conn.send(task)
+        except OSError:
+            return False
         if not self.held:
             self.started = now   # an idle worker starts the run as it arrives
         self.held.append((run, task, now))
+        return True
 
     def finished(self, finished_at: float):
         """The first held run's result arrived: the next held run started when the worker
@@ -573,9 +578,9 @@ class LocalBackend:
         """Wait for every worker's warm-up (imports, FMU instantiation); an error is one line."""
         while not all(s.ready for s in self.slots):
             self._wait([s for s in self.slots if not s.ready], 1.0)
-            for s in self.slots:
-                if not s.ready:
-                    self._take(s, *s.receive(), None, None)
+            for i, s in enumerate(self.slots):
+                if not s.ready and self._take(s, *s.receive(), None, None):
+                    self._replace(i)   # died right after its warm-up: start another
 
     def _wait(self, slots, timeout):
         from multiprocessing.connection import wait
@@ -593,13 +598,13 @@ class LocalBackend:
                 on_done(s.finished(message[2]), message[1])
         if not dead:
             return False
+        s.process.join(1.0)   # its exit code, for the message
         if not s.ready:
             raise FtlmError(f"worker start-up failed: worker process died ({_death(s.process.exitcode)})")
         if s.held:   # the run it was running crashed it; the ones queued behind it go back, unstarted
             run, _, _ = s.held.popleft()
             tasks.extendleft(reversed([(r, t) for r, t, _ in s.held]))
             s.held.clear()
-            s.process.join(1.0)
             on_done(run, {"run_id": run.run_id, "status": "failed",
                           "error": f"worker process died ({_death(s.process.exitcode)})",
                           "wall_time_s": time.monotonic() - s.started})
@@ -607,9 +612,7 @@ class LocalBackend:
 
     def loop(self, tasks: deque, timeout, on_done):
         while tasks or any(s.held for s in self.slots):
-            for s in self.slots:
-                while s.ready and tasks and len(s.held) <= self.QUEUED:
-                    s.send(*tasks.popleft())
+            self._dispatch(tasks)
             wait_for = 1.0
             running = [s for s in self.slots if s.held]
             if timeout and running:
@@ -628,6 +631,17 @@ class LocalBackend:
                     on_done(run, {"run_id": run.run_id, "status": "timeout",
                                   "error": f"no result after {timeout:g} s: worker process killed and replaced",
                                   "wall_time_s": now - s.started})
+
+    def _dispatch(self, tasks: deque):
+        """Idle workers first, then one run queued behind each busy one while at least as many
+        runs are left as workers (near the end a run waits for a free worker instead of
+        queueing behind a busy one while another worker idles)."""
+        for depth in range(1 + self.QUEUED):
+            for s in self.slots:
+                if s.ready and tasks and len(s.held) == depth and (depth == 0 or len(tasks) >= len(self.slots)):
+                    run, task = tasks.popleft()
+                    if not s.send(run, task):   # it has died: the next receive() replaces it
+                        tasks.appendleft((run, task))
 
     def _replace(self, i):
         self.slots[i].kill()

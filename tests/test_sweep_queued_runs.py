@@ -38,7 +38,7 @@ def sends(monkeypatch):
 
     def recording(self, run, task):
         record.append((self.process.pid, run.run_id, len(self.held)))
-        original(self, run, task)
+        return original(self, run, task)
 
     monkeypatch.setattr(sweep_module._Slot, "send", recording)
     return record
