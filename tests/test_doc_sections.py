@@ -12,7 +12,10 @@ from ftlm_io.errors import FtlmError
 
 def test_every_generated_section_is_what_its_record_renders():
     rendered = doc_sections.sections()
-    assert {name for _, name in rendered} >= {"claims", "against-command", "generalisation"}
+    assert {name for _, name in rendered} >= {"claims", "against-command", "generalisation", "windows", "table2",
+                                              "variant-simulation", "variant-rig", "decoupled", "claims-simulation",
+                                              "claims-rig", "generalisation-ratios", "robust-shaped",
+                                              "sensitivity-shaped", "sensitivity-virtual-rig-shaped"}
     for (document, name), text in rendered.items():
         assert section(doc_sections.ROOT / document, name).strip("\n") == text.strip("\n"), (document, name)
     assert doc_sections.main(["--check"]) == 0
@@ -65,3 +68,54 @@ def test_a_section_is_rewritten_only_between_its_markers(tmp_path):
     doc.write_text(doc.read_text() + "<!-- end of generated t -->\n")
     with pytest.raises(FtlmError, match="found 1 and 2"):
         section(doc, "t")
+
+
+def _map_cells(text: str, coupling: str, label: str) -> dict:
+    """{step column: cell} of one configuration's row in a robustness report's margin table."""
+    table = text.split(f"## Margin share, {coupling} coupling", 1)[1].split("\n## ", 1)[0]
+    rows = [line.strip("|").split(" | ") for line in table.splitlines() if line.startswith("| ")]
+    header = [c.strip() for c in rows[0]]
+    row = next(r for r in rows if r[0].strip() == label)
+    return {h: c.strip() for h, c in zip(header[1:], row[1:])}
+
+
+def test_a_rerun_of_robustness_map_cells_gives_the_committed_document(built_products, tmp_path):
+    """docs/robustness.md is written whole by ``ftlm study robustness --report docs/robustness.md``
+    (220 runs); rerun the law as written's cells that stop early and compare them with the document."""
+    from ftlm.cli import main
+    from ftlm.studies.robustness import CONFIGURATIONS
+
+    document = (doc_sections.ROOT / "docs" / "robustness.md").read_text()
+    assert document.startswith("# Robustness map") and "`ftlm study robustness --report docs/robustness.md`" in document
+    report = tmp_path / "robustness.md"
+    assert main(["study", "robustness", "--build-dir", str(built_products["FTLM"].parent), "--output",
+                 str(tmp_path / "runs"), "--report", str(report), "--configurations", "as-written",
+                 "--step-sizes", "0.002", "0.004", "--importers", "--quiet"]) == 0
+    label = CONFIGURATIONS["as-written"][0]
+    for coupling in ("gauss-seidel", "jacobi"):
+        fresh = _map_cells(report.read_text(), coupling, label)
+        assert set(fresh) == {"2 ms", "4 ms"}
+        committed = _map_cells(document, coupling, label)
+        assert {k: committed[k] for k in fresh} == fresh, coupling
+
+
+def test_the_sensitivity_records_nominal_cases_are_the_compare_records_runs():
+    """The shaping-sensitivity sweeps (native twins) at the nominal case run what ``ftlm compare``
+    runs (pythonfmu FMUs) as the law as written and PSF on the clamped-hub shaper: the same floats,
+    so the sweep record is as reproducible as the compare record the test above reruns."""
+    compare = json.loads(doc_sections.COMPARE_RECORD.read_text())
+    sensitivity = json.loads(doc_sections.SENSITIVITY_RECORD.read_text())
+    assert set(sensitivity) == set(doc_sections.SENSITIVITY_SETS)
+    for name, recorded in sensitivity.items():
+        nominal = next(c for c in recorded["cases"] if c["case"] == "nominal")
+        runs = compare[name]["runs"]
+        checked = 0
+        for target in nominal["targets"]:
+            metric = target["metric"]
+            if metric not in runs["fixed_time_as_written"]["metrics"]:
+                continue   # a row compare records under another key (the law's own margin)
+            assert target["values"] == runs["fixed_time_as_written"]["metrics"][metric], (name, metric)
+            if "baseline_values" in target:   # a bound (the hub-error margin) has none
+                assert target["baseline_values"] == runs["psf_clamped_hub_shaper"]["metrics"][metric], (name, metric)
+            checked += 1
+        assert checked >= 10, name

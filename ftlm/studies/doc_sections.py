@@ -25,7 +25,13 @@ from ftlm_io.errors import FtlmError
 
 ROOT = Path(__file__).resolve().parents[2]
 COMPARE_RECORD = ROOT / "docs" / "generated" / "compare.json"
+SENSITIVITY_RECORD = ROOT / "docs" / "generated" / "sensitivity.json"
+#: the shaping-sensitivity sweeps docs/reproduction.md shows: parameter set -> figure it copies
+SENSITIVITY_SETS = {"shaped": "shaping_sensitivity_shaped.png",
+                    "virtual-rig-shaped": "shaping_sensitivity_virtual_rig.png"}
 COMMAND = "python -m ftlm.studies.doc_sections"
+#: a claim verdict's letter in the tables
+LETTER = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
 
 
 def _record_keys() -> list[str]:
@@ -81,7 +87,7 @@ def render_claims(record: dict) -> str:
              "| scenario | controller vs baseline | " + " | ".join(short) + " | wins / ties / losses | "
              + " | ".join(short_added) + " |",
              "|---|---|" + "---|" * (len(short) + 1 + len(short_added))]
-    letter = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
+    letter = LETTER
     for name, scenario in record.items():
         for comparison in scenario["comparisons"]:
             scored = _scored(scenario, comparison)
@@ -140,8 +146,37 @@ def render_default(record: dict) -> str:
         f"{runs[ft]['shaper_delay_s'][0]:.3g} s against the unshaped command."]) + "\n"
 
 
+def record_sensitivity(document: dict) -> dict:
+    """What the sensitivity table reads of one sweep's sensitivity.json: per case, the verdict
+    and, per target and window, both runs' values, the ratio, the outcome and whether it holds."""
+    keep = ("target", "metric", "kind", "window_s", "values", "baseline_values", "ratio", "outcome", "holds")
+    return {"cases": [{"case": c["case"], "group": c["group"], "all_hold": c["all_hold"],
+                       **({"problem": c["problem"]} if c.get("problem") else {}),
+                       "targets": [{k: t[k] for k in keep if k in t} for t in c["targets"]]}
+                      for c in document["cases"]]}
+
+
+def render_sensitivity(record: dict, parameter_set: str) -> str:
+    """Markdown: the shaping-sensitivity table of one set, as ``ftlm sweep --preset
+    shaping-sensitivity`` writes it (worst FT / PSF ratio over joints and windows per target and case)."""
+    from .shaping_sensitivity import _rows_of_table
+
+    scored = record[parameter_set]["cases"]
+    labels = [c["case"] for c in scored]
+    lines = [f"`ftlm sweep --preset shaping-sensitivity --parameters {parameter_set}`: cell = worst ratio FT / PSF "
+             "over both joints and the steady-state windows (the hub-error margin for the bound), `yes` where the "
+             "claim holds on both joints in every window, `(n tie)` counts ties.", "",
+             "| target | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for text, cells in _rows_of_table(scored):
+        lines.append(f"| {text} | " + " | ".join(f"{'yes' if h else '**NO**'} {c}" for _, h, c in cells) + " |")
+    lines.append("| **all targets** | " + " | ".join("yes" if c["all_hold"] else "**NO**" for c in scored) + " |")
+    problems = [f"* {c['case']}: {c['problem']}" for c in scored if c.get("problem")]
+    return "\n".join(lines + (["", "Failed runs:", ""] + problems if problems else [])) + "\n"
+
+
 def sections() -> dict:
     """(document, section name) -> rendered text, from the records."""
+    from . import doc_tables
     from .generalisation import RECORD, render
 
     compare = json.loads(COMPARE_RECORD.read_text())
@@ -152,13 +187,21 @@ def sections() -> dict:
             ("README.md", "default"): render_default(compare),
             ("docs/ssp.md", "default"): render_default(compare),
             ("docs/reproduction.md", "against-command"): render_against_command(compare),
-            ("docs/reproduction.md", "generalisation"): render(generalisation)}
+            ("docs/reproduction.md", "generalisation"): render(generalisation),
+            **{key: table(compare) for key, table in doc_tables.SECTIONS.items()},
+            **({("docs/reproduction.md", f"sensitivity-{name}"): render_sensitivity(sensitivity, name)
+                for name in SENSITIVITY_SETS} if (sensitivity := _sensitivity_record()) else {})}
+
+
+def _sensitivity_record() -> dict | None:
+    return json.loads(SENSITIVITY_RECORD.read_text()) if SENSITIVITY_RECORD.is_file() else None
 
 
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0])
-    parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation"),
-                        help="rerun first: every scenario and the generalisation study (all), or one of them")
+    parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation", "sensitivity"),
+                        help="rerun first: every scenario, the generalisation study and the shaping-sensitivity "
+                             "sweeps (all), or one of them")
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if a section is stale")
     parser.add_argument("--scenarios", default=None,
                         help="with --run compare: only these scenarios (comma-separated); the record is then "
@@ -196,6 +239,8 @@ def _rerun(args) -> None:
         record = run_all()
         write_text(RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="generalisation record")
         print(f"ftlm doc-sections: ran the generalisation study -> {RECORD}", flush=True)
+    if args.run in ("all", "sensitivity"):
+        _rerun_sensitivity(args)
     if args.run not in ("all", "compare"):
         return
     chosen = list(SCENARIOS) if args.scenarios is None else [n for n in args.scenarios.split(",") if n]
@@ -223,6 +268,33 @@ def _rerun(args) -> None:
             raise FtlmError(f"{path}: missing (run {COMMAND} --run compare --scenarios {name})")
     COMPARE_RECORD.parent.mkdir(parents=True, exist_ok=True)
     write_text(COMPARE_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="compare record")
+
+
+def _rerun_sensitivity(args) -> None:
+    """``ftlm sweep --preset shaping-sensitivity`` of each set, on the native twins (the same floats)."""
+    import shutil
+
+    from ftlm_batch.sweep import run_sweep
+
+    from ..parameter_sets import PARAMETER_SETS
+    from .shaping_sensitivity import score, sensitivity_runs, sensitivity_spec, write_outputs
+
+    record = {}
+    for name, figure in SENSITIVITY_SETS.items():
+        out = args.results / f"sensitivity-{name}"
+        if out.is_dir():   # a sweep skips the run ids it finds: a rerun must not reuse old rows
+            shutil.rmtree(out)
+        spec = sensitivity_spec(args.build_dir, out, name, native=True)
+        missing = [str(p) for p in spec.ssps if not p.is_file()]
+        if missing:
+            raise FtlmError(f"{', '.join(missing)}: missing (run ftlm build)")
+        runs, keys = sensitivity_runs(spec)
+        report = run_sweep(spec, runs, extra_keys=keys, quiet=True, parameter_sets=PARAMETER_SETS)
+        written = write_outputs(score(report.rows, spec), spec)
+        record[name] = record_sensitivity(json.loads((out / "sensitivity.json").read_text()))
+        shutil.copyfile(written["figure"], ROOT / "docs" / "figures" / figure)
+        print(f"ftlm doc-sections: ran the shaping-sensitivity sweep of {name}", flush=True)
+    write_text(SENSITIVITY_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="sensitivity record")
 
 
 if __name__ == "__main__":

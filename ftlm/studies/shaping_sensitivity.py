@@ -62,13 +62,15 @@ def cases(parameter_set: str) -> list[tuple[str, str, dict]]:
 
 
 def sensitivity_spec(build_dir=Path("build"), output=None, parameter_set="shaped", stop_time=20.0,
-                     step_size=1e-3) -> SweepSpec:
+                     step_size=1e-3, native: bool = False) -> SweepSpec:
+    """``native``: run the all-native twins FTLM_native.ssp and FTLM_PSF_native.ssp (the same
+    floats as the pythonfmu SSPs, tests/test_native_system.py, in a fraction of the time)."""
     if parameter_set not in SHAPED_SETS:
         raise FtlmError(f"--parameters {parameter_set!r}: the shaping-sensitivity preset needs a shaped set "
                         f"({', '.join(SHAPED_SETS)})")
     output = Path(output) if output is not None else Path("results") / f"sweep-shaping-{parameter_set}"
     spec = SweepSpec(source="preset shaping-sensitivity",
-                     ssps=[Path(build_dir) / f"{CONTROLLER}.ssp", Path(build_dir) / f"{BASELINE}.ssp"],
+                     ssps=[Path(build_dir) / f"{stem}{'_native' if native else ''}.ssp" for stem in (CONTROLLER, BASELINE)],
                      parameter_set=parameter_set, stop_time=float(stop_time), step_size=float(step_size),
                      output=output)
     spec.label_keys = ("case", "group")
@@ -83,7 +85,7 @@ def sensitivity_runs(spec: SweepSpec) -> tuple[list[RunSpec], tuple[str, ...]]:
         for ssp in spec.ssps:
             labels = {"case": label, "group": group}
             runs.append(RunSpec(index=len(runs), run_id=run_id(ssp, spec, overrides, labels), ssp=ssp,
-                                controller=ssp.stem, grid_index=gi, sample=-1, values={},
+                                controller=ssp.stem.removesuffix("_native"), grid_index=gi, sample=-1, values={},
                                 overrides=dict(overrides), labels=labels))
     return runs, tuple(keys)
 
