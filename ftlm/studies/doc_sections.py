@@ -1,20 +1,22 @@
-"""Every generated section of README.md and docs/*.md, from recorded runs: the one command that
-regenerates them.
+"""Every generated section of README.md and docs/*.md, rewritten from recorded runs.
 
-    .venv/bin/python -m ftlm.studies.doc_sections --run     # rerun everything, record, rewrite the sections
-    .venv/bin/python -m ftlm.studies.doc_sections           # rewrite the sections from the records
-    .venv/bin/python -m ftlm.studies.doc_sections --check   # exit 1 if a section differs from its record
+    .venv/bin/python -m ftlm.studies.doc_sections --run all   # rerun everything, record, rewrite the sections
+    .venv/bin/python -m ftlm.studies.doc_sections             # rewrite the sections from the records
+    .venv/bin/python -m ftlm.studies.doc_sections --check     # exit 1 if a section differs from its record
 
 ``--run``: ``ftlm compare --scenario X`` for every scenario (through our master, the FMUs of
-``--build-dir``), recorded in docs/generated/compare.json (the metrics the claims read, per
-run), and the generalisation study (ftlm.studies.generalisation) in
-docs/generated/generalisation.json; several minutes on 2 cores. The sections are rendered from
-the records alone, so a test can check, cheaply, that each document says what its record says
-and that a rerun of part of a record gives the same floats.
+``--build-dir``, two scenarios at a time), recorded in docs/generated/compare.json (the metrics
+the claims read, per run); the generalisation study (ftlm.studies.generalisation) in
+docs/generated/generalisation.json; the shaping-sensitivity sweeps (``ftlm sweep --preset
+shaping-sensitivity``, on the native twins) in docs/generated/sensitivity.json. The sections are
+rendered from the records alone (this module and ftlm.studies.doc_tables), so a test can check,
+cheaply, that each document says what its record says and that a rerun of part of a record
+gives the same floats.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -198,7 +200,7 @@ def _sensitivity_record() -> dict | None:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0])
+    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0].rstrip("."))
     parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation", "sensitivity"),
                         help="rerun first: every scenario, the generalisation study and the shaping-sensitivity "
                              "sweeps (all), or one of them")
@@ -232,7 +234,9 @@ def main(argv=None) -> int:
 
 
 def _rerun(args) -> None:
-    from .compare import SCENARIOS, add_arguments, run
+    from ftlm_batch.workers import cap_workers
+
+    from .compare import SCENARIOS, build_is_stale
     from .generalisation import RECORD, run_all
 
     if args.run in ("all", "generalisation"):
@@ -247,14 +251,30 @@ def _rerun(args) -> None:
     unknown = [n for n in chosen if n not in SCENARIOS]
     if unknown:
         raise FtlmError(f"--scenarios: unknown scenario(s) {', '.join(unknown)} (known: {', '.join(SCENARIOS)})")
-    for name in chosen:
-        parser = argparse.ArgumentParser()
-        add_arguments(parser)
-        ns = parser.parse_args(["--scenario", name, "--build-dir", str(args.build_dir),
-                                "--output-dir", str(args.results / name), "--quiet"])
-        if run(ns) != 0:
-            raise FtlmError(f"ftlm compare --scenario {name} failed")
-        print(f"ftlm doc-sections: ran scenario {name}", flush=True)
+    # build once here: the scenarios then run two at a time, and two rebuilds of one folder would race
+    ssp_files = sorted({r.ssp for s in SCENARIOS.values() for r in s.runs.values()})
+    if stale := build_is_stale(args.build_dir, ssp_files):
+        from ftlm.build import build_all
+
+        print(f"ftlm doc-sections: building into {args.build_dir} ({stale})", flush=True)
+        build_all(args.build_dir)
+    tasks = [(name, str(args.build_dir), str(args.results / name)) for name in chosen]
+    workers = min(cap_workers(2), len(tasks))
+    failed = []
+    with contextlib.ExitStack() as stack:
+        if workers > 1:
+            import multiprocessing
+
+            pool = stack.enter_context(multiprocessing.get_context("spawn").Pool(workers))
+            outcomes = pool.imap(_compare_scenario, tasks)
+        else:
+            outcomes = map(_compare_scenario, tasks)
+        for name, rc in outcomes:
+            print(f"ftlm doc-sections: ran scenario {name}" + ("" if rc == 0 else f" (exit {rc})"), flush=True)
+            if rc != 0:
+                failed.append(name)
+    if failed:
+        raise FtlmError(f"ftlm compare --scenario {', '.join(failed)} failed")
     # a scenario not rerun and without a metrics.json under --results keeps its recorded entry
     recorded = json.loads(COMPARE_RECORD.read_text()) if COMPARE_RECORD.is_file() else {}
     record = {}
@@ -268,6 +288,17 @@ def _rerun(args) -> None:
             raise FtlmError(f"{path}: missing (run {COMMAND} --run compare --scenarios {name})")
     COMPARE_RECORD.parent.mkdir(parents=True, exist_ok=True)
     write_text(COMPARE_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="compare record")
+
+
+def _compare_scenario(task) -> tuple[str, int]:
+    """``ftlm compare --scenario NAME`` into its folder (a worker process's task)."""
+    from .compare import add_arguments, run
+
+    name, build_dir, output_dir = task
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return name, run(parser.parse_args(["--scenario", name, "--build-dir", build_dir, "--output-dir", output_dir,
+                                        "--quiet"]))
 
 
 def _rerun_sensitivity(args) -> None:
