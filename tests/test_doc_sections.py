@@ -119,3 +119,17 @@ def test_the_sensitivity_records_nominal_cases_are_the_compare_records_runs():
                 assert target["baseline_values"] == runs["psf_clamped_hub_shaper"]["metrics"][metric], (name, metric)
             checked += 1
         assert checked >= 10, name
+
+
+def test_the_tables_say_tie_within_the_floor_and_dash_for_no_value():
+    from ftlm.studies import doc_tables
+
+    floors = {"tracking_deg": [0.001, 0.002], "vibration_deg": [0.05, 0.05], "time_s": [0.001, 0.001]}
+    record = {"s": {"floors": floors, "runs": {
+        "a": {"metrics": {"tracking_error_max_deg": [1.0, 0.0105], "vibration_rms_deg": [None, 0.2]}},
+        "b": {"metrics": {"tracking_error_max_deg": [2.0, 0.0100], "vibration_rms_deg": [0.1, 0.1]}}}}}
+    assert doc_tables._ratio_cell(record, "s", "a", "b", "tracking_error_max_deg") == "0.5 / tie"
+    assert doc_tables._ratio_cell(record, "s", "a", "b", "vibration_rms_deg") == "- / 2"
+    table = doc_tables.metric_table(record, "s", (("A", "a"), ("B", "b")),
+                                    (("max", "tracking_error_max_deg"), ("rms", "vibration_rms_deg")))
+    assert "| max | 1 / 0.0105 | 2 / 0.01 |" in table and "| rms | - / 0.2 | 0.1 / 0.1 |" in table
