@@ -112,8 +112,8 @@ def test_the_sensitivity_records_nominal_cases_are_the_compare_records_runs():
         checked = 0
         for target in nominal["targets"]:
             metric = target["metric"]
-            if metric not in runs["fixed_time_as_written"]["metrics"]:
-                continue   # a row compare records under another key (the law's own margin)
+            if metric == "barrier_margin_law_min_rad":
+                continue   # the sweep scores the hub error there (shaping_sensitivity's doc), compare the law's f1
             assert target["values"] == runs["fixed_time_as_written"]["metrics"][metric], (name, metric)
             if "baseline_values" in target:   # a bound (the hub-error margin) has none
                 assert target["baseline_values"] == runs["psf_clamped_hub_shaper"]["metrics"][metric], (name, metric)
