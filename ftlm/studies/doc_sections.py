@@ -1,20 +1,22 @@
-"""Every generated section of README.md and docs/*.md, from recorded runs: the one command that
-regenerates them.
+"""Every generated section of README.md and docs/*.md, rewritten from recorded runs.
 
-    .venv/bin/python -m ftlm.studies.doc_sections --run     # rerun everything, record, rewrite the sections
-    .venv/bin/python -m ftlm.studies.doc_sections           # rewrite the sections from the records
-    .venv/bin/python -m ftlm.studies.doc_sections --check   # exit 1 if a section differs from its record
+    .venv/bin/python -m ftlm.studies.doc_sections --run all   # rerun everything, record, rewrite the sections
+    .venv/bin/python -m ftlm.studies.doc_sections             # rewrite the sections from the records
+    .venv/bin/python -m ftlm.studies.doc_sections --check     # exit 1 if a section differs from its record
 
 ``--run``: ``ftlm compare --scenario X`` for every scenario (through our master, the FMUs of
-``--build-dir``), recorded in docs/generated/compare.json (the metrics the claims read, per
-run), and the generalisation study (ftlm.studies.generalisation) in
-docs/generated/generalisation.json; several minutes on 2 cores. The sections are rendered from
-the records alone, so a test can check, cheaply, that each document says what its record says
-and that a rerun of part of a record gives the same floats.
+``--build-dir``, two scenarios at a time), recorded in docs/generated/compare.json (the metrics
+the claims read, per run); the generalisation study (ftlm.studies.generalisation) in
+docs/generated/generalisation.json; the shaping-sensitivity sweeps (``ftlm sweep --preset
+shaping-sensitivity``, on the native twins) in docs/generated/sensitivity.json. The sections are
+rendered from the records alone (this module and ftlm.studies.doc_tables), so a test can check,
+cheaply, that each document says what its record says and that a rerun of part of a record
+gives the same floats.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 from pathlib import Path
@@ -25,7 +27,13 @@ from ftlm_io.errors import FtlmError
 
 ROOT = Path(__file__).resolve().parents[2]
 COMPARE_RECORD = ROOT / "docs" / "generated" / "compare.json"
+SENSITIVITY_RECORD = ROOT / "docs" / "generated" / "sensitivity.json"
+#: the shaping-sensitivity sweeps docs/reproduction.md shows: parameter set -> figure it copies
+SENSITIVITY_SETS = {"shaped": "shaping_sensitivity_shaped.png",
+                    "virtual-rig-shaped": "shaping_sensitivity_virtual_rig.png"}
 COMMAND = "python -m ftlm.studies.doc_sections"
+#: a claim verdict's letter in the tables
+LETTER = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
 
 
 def _record_keys() -> list[str]:
@@ -81,7 +89,7 @@ def render_claims(record: dict) -> str:
              "| scenario | controller vs baseline | " + " | ".join(short) + " | wins / ties / losses | "
              + " | ".join(short_added) + " |",
              "|---|---|" + "---|" * (len(short) + 1 + len(short_added))]
-    letter = {"win": "W", "tie": "T", "loss": "L", "met": "ok", "missed": "MISSED", "n/a": "n/a"}
+    letter = LETTER
     for name, scenario in record.items():
         for comparison in scenario["comparisons"]:
             scored = _scored(scenario, comparison)
@@ -140,8 +148,37 @@ def render_default(record: dict) -> str:
         f"{runs[ft]['shaper_delay_s'][0]:.3g} s against the unshaped command."]) + "\n"
 
 
+def record_sensitivity(document: dict) -> dict:
+    """What the sensitivity table reads of one sweep's sensitivity.json: per case, the verdict
+    and, per target and window, both runs' values, the ratio, the outcome and whether it holds."""
+    keep = ("target", "metric", "kind", "window_s", "values", "baseline_values", "ratio", "outcome", "holds")
+    return {"cases": [{"case": c["case"], "group": c["group"], "all_hold": c["all_hold"],
+                       **({"problem": c["problem"]} if c.get("problem") else {}),
+                       "targets": [{k: t[k] for k in keep if k in t} for t in c["targets"]]}
+                      for c in document["cases"]]}
+
+
+def render_sensitivity(record: dict, parameter_set: str) -> str:
+    """Markdown: the shaping-sensitivity table of one set, as ``ftlm sweep --preset
+    shaping-sensitivity`` writes it (worst FT / PSF ratio over joints and windows per target and case)."""
+    from .shaping_sensitivity import _rows_of_table
+
+    scored = record[parameter_set]["cases"]
+    labels = [c["case"] for c in scored]
+    lines = [f"`ftlm sweep --preset shaping-sensitivity --parameters {parameter_set}`: cell = worst ratio FT / PSF "
+             "over both joints and the steady-state windows (the hub-error margin for the bound), `yes` where the "
+             "claim holds on both joints in every window, `(n tie)` counts ties.", "",
+             "| target | " + " | ".join(labels) + " |", "|---|" + "---|" * len(labels)]
+    for text, cells in _rows_of_table(scored):
+        lines.append(f"| {text} | " + " | ".join(f"{'yes' if h else '**NO**'} {c}" for _, h, c in cells) + " |")
+    lines.append("| **all targets** | " + " | ".join("yes" if c["all_hold"] else "**NO**" for c in scored) + " |")
+    problems = [f"* {c['case']}: {c['problem']}" for c in scored if c.get("problem")]
+    return "\n".join(lines + (["", "Failed runs:", ""] + problems if problems else [])) + "\n"
+
+
 def sections() -> dict:
     """(document, section name) -> rendered text, from the records."""
+    from . import doc_tables
     from .generalisation import RECORD, render
 
     compare = json.loads(COMPARE_RECORD.read_text())
@@ -152,13 +189,21 @@ def sections() -> dict:
             ("README.md", "default"): render_default(compare),
             ("docs/ssp.md", "default"): render_default(compare),
             ("docs/reproduction.md", "against-command"): render_against_command(compare),
-            ("docs/reproduction.md", "generalisation"): render(generalisation)}
+            ("docs/reproduction.md", "generalisation"): render(generalisation),
+            **{key: table(compare) for key, table in doc_tables.SECTIONS.items()},
+            **({("docs/reproduction.md", f"sensitivity-{name}"): render_sensitivity(sensitivity, name)
+                for name in SENSITIVITY_SETS} if (sensitivity := _sensitivity_record()) else {})}
+
+
+def _sensitivity_record() -> dict | None:
+    return json.loads(SENSITIVITY_RECORD.read_text()) if SENSITIVITY_RECORD.is_file() else None
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0])
-    parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation"),
-                        help="rerun first: every scenario and the generalisation study (all), or one of them")
+    parser = argparse.ArgumentParser(prog=COMMAND, description=__doc__.split("\n")[0].rstrip("."))
+    parser.add_argument("--run", nargs="?", const="all", choices=("all", "compare", "generalisation", "sensitivity"),
+                        help="rerun first: every scenario, the generalisation study and the shaping-sensitivity "
+                             "sweeps (all), or one of them")
     parser.add_argument("--check", action="store_true", help="only compare; exit 1 if a section is stale")
     parser.add_argument("--scenarios", default=None,
                         help="with --run compare: only these scenarios (comma-separated); the record is then "
@@ -189,27 +234,47 @@ def main(argv=None) -> int:
 
 
 def _rerun(args) -> None:
-    from .compare import SCENARIOS, add_arguments, run
+    from ftlm_batch.workers import cap_workers
+
+    from .compare import SCENARIOS, build_is_stale
     from .generalisation import RECORD, run_all
 
     if args.run in ("all", "generalisation"):
         record = run_all()
         write_text(RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="generalisation record")
         print(f"ftlm doc-sections: ran the generalisation study -> {RECORD}", flush=True)
+    if args.run in ("all", "sensitivity"):
+        _rerun_sensitivity(args)
     if args.run not in ("all", "compare"):
         return
     chosen = list(SCENARIOS) if args.scenarios is None else [n for n in args.scenarios.split(",") if n]
     unknown = [n for n in chosen if n not in SCENARIOS]
     if unknown:
         raise FtlmError(f"--scenarios: unknown scenario(s) {', '.join(unknown)} (known: {', '.join(SCENARIOS)})")
-    for name in chosen:
-        parser = argparse.ArgumentParser()
-        add_arguments(parser)
-        ns = parser.parse_args(["--scenario", name, "--build-dir", str(args.build_dir),
-                                "--output-dir", str(args.results / name), "--quiet"])
-        if run(ns) != 0:
-            raise FtlmError(f"ftlm compare --scenario {name} failed")
-        print(f"ftlm doc-sections: ran scenario {name}", flush=True)
+    # build once here: the scenarios then run two at a time, and two rebuilds of one folder would race
+    ssp_files = sorted({r.ssp for s in SCENARIOS.values() for r in s.runs.values()})
+    if stale := build_is_stale(args.build_dir, ssp_files):
+        from ftlm.build import build_all
+
+        print(f"ftlm doc-sections: building into {args.build_dir} ({stale})", flush=True)
+        build_all(args.build_dir)
+    tasks = [(name, str(args.build_dir), str(args.results / name)) for name in chosen]
+    workers = min(cap_workers(2), len(tasks))
+    failed = []
+    with contextlib.ExitStack() as stack:
+        if workers > 1:
+            import multiprocessing
+
+            pool = stack.enter_context(multiprocessing.get_context("spawn").Pool(workers))
+            outcomes = pool.imap(_compare_scenario, tasks)
+        else:
+            outcomes = map(_compare_scenario, tasks)
+        for name, rc in outcomes:
+            print(f"ftlm doc-sections: ran scenario {name}" + ("" if rc == 0 else f" (exit {rc})"), flush=True)
+            if rc != 0:
+                failed.append(name)
+    if failed:
+        raise FtlmError(f"ftlm compare --scenario {', '.join(failed)} failed")
     # a scenario not rerun and without a metrics.json under --results keeps its recorded entry
     recorded = json.loads(COMPARE_RECORD.read_text()) if COMPARE_RECORD.is_file() else {}
     record = {}
@@ -223,6 +288,44 @@ def _rerun(args) -> None:
             raise FtlmError(f"{path}: missing (run {COMMAND} --run compare --scenarios {name})")
     COMPARE_RECORD.parent.mkdir(parents=True, exist_ok=True)
     write_text(COMPARE_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="compare record")
+
+
+def _compare_scenario(task) -> tuple[str, int]:
+    """``ftlm compare --scenario NAME`` into its folder (a worker process's task)."""
+    from .compare import add_arguments, run
+
+    name, build_dir, output_dir = task
+    parser = argparse.ArgumentParser()
+    add_arguments(parser)
+    return name, run(parser.parse_args(["--scenario", name, "--build-dir", build_dir, "--output-dir", output_dir,
+                                        "--quiet"]))
+
+
+def _rerun_sensitivity(args) -> None:
+    """``ftlm sweep --preset shaping-sensitivity`` of each set, on the native twins (the same floats)."""
+    import shutil
+
+    from ftlm_batch.sweep import run_sweep
+
+    from ..parameter_sets import PARAMETER_SETS
+    from .shaping_sensitivity import score, sensitivity_runs, sensitivity_spec, write_outputs
+
+    record = {}
+    for name, figure in SENSITIVITY_SETS.items():
+        out = args.results / f"sensitivity-{name}"
+        if out.is_dir():   # a sweep skips the run ids it finds: a rerun must not reuse old rows
+            shutil.rmtree(out)
+        spec = sensitivity_spec(args.build_dir, out, name, native=True)
+        missing = [str(p) for p in spec.ssps if not p.is_file()]
+        if missing:
+            raise FtlmError(f"{', '.join(missing)}: missing (run ftlm build)")
+        runs, keys = sensitivity_runs(spec)
+        report = run_sweep(spec, runs, extra_keys=keys, quiet=True, parameter_sets=PARAMETER_SETS)
+        written = write_outputs(score(report.rows, spec), spec)
+        record[name] = record_sensitivity(json.loads((out / "sensitivity.json").read_text()))
+        shutil.copyfile(written["figure"], ROOT / "docs" / "figures" / figure)
+        print(f"ftlm doc-sections: ran the shaping-sensitivity sweep of {name}", flush=True)
+    write_text(SENSITIVITY_RECORD, json.dumps(record, indent=1, allow_nan=False) + "\n", what="sensitivity record")
 
 
 if __name__ == "__main__":
