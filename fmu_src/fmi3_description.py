@@ -141,6 +141,8 @@ def model_description(*, model_name: str, instantiation_token: str, description:
             attributes.update(variability="fixed", initial="exact")
         elif v.causality in ("input", "output", "independent"):
             attributes["variability"] = "continuous" if v.type == "Real" else "discrete"
+        elif v.causality == "local" and v.type == "Real":   # the native plant's accelerations
+            attributes.update(variability="continuous", initial="calculated")
         else:
             raise ValueError(f"{v.name}: causality {v.causality!r} not supported")
         if v.unit:

@@ -400,12 +400,17 @@ class Simulation:
 
         succ: dict[tuple[str, str], list[tuple[tuple[str, str], str]]] = {}
         comp_edges: dict[str, set[str]] = {n: set() for n in pkg.components}
+        # Only outputs that a connection reads order the components: an output read by none (the
+        # plant's tau_applied, which follows its tau at once) feeds nothing, so it makes no loop
+        # and does not put its component after the source of that input; it is recorded as the
+        # component answers in its turn (the plant's: the torque held over the last step).
+        read = {(c.start_element, c.start_connector) for c in pkg.connections}
         for c in pkg.connections:
             deps = self._deps[c.end_element]
             for out, dl in deps.items():
                 if dl is None:
                     dl = [v.name for v in pkg.components[c.end_element].variables.values() if v.causality == "input"]
-                if c.end_connector in dl:
+                if c.end_connector in dl and (c.end_element, out) in read:
                     succ.setdefault((c.start_element, c.start_connector), []).append(
                         ((c.end_element, out), f"{c.end_element}.{c.end_connector}"))
                     comp_edges[c.start_element].add(c.end_element)

@@ -10,6 +10,7 @@ adds the independent variable ``time`` and the array outputs
 from __future__ import annotations
 
 import uuid
+from xml.etree import ElementTree as ET
 
 from fmu_src.fmi3_description import fmi3_variables, model_description, to_text
 from ftlm_io.version import generation_tool
@@ -33,16 +34,61 @@ def token_for(text_without_token: str) -> str:
     return "{" + str(uuid.uuid5(TOKEN_NAMESPACE, text_without_token)) + "}"
 
 
+def add_model_exchange(root: ET.Element, name: str) -> None:
+    """Declare Model Exchange beside co-simulation in the FMI 3.0 description ``root`` of a model
+    with continuous states (``models.MODELS[name]["states"]``): the <ModelExchange> element, the
+    ``derivative`` of each derivative variable, and a ModelStructure with the model's own
+    dependencies (inputs and states, by value reference; an array output has its elements')."""
+    spec = models.MODELS[name]
+    states = spec.get("states", ())
+    if not states:
+        return
+    fmi3 = variables(name)
+    vr = {v.name: v.value_reference for v in fmi3}
+    root.insert(list(root).index(root.find("CoSimulation")), ET.Element("ModelExchange", {
+        "modelIdentifier": name, "needsExecutionTool": "false", "canBeInstantiatedOnlyOncePerProcess": "false",
+        "canGetAndSetFMUState": "true", "canSerializeFMUState": "true", "needsCompletedIntegratorStep": "false"}))
+    elements = {e.get("name"): e for e in root.find("ModelVariables")}
+    for state, derivative in states:
+        elements[derivative].set("derivative", str(vr[state]))
+    declared = spec["dependencies"]()
+    by_vr = {v.value_reference: v.name for v in fmi3}
+    for v in fmi3:   # an array output depends on what its elements depend on
+        if v.elements:
+            declared[v.name] = list(dict.fromkeys(d for e in v.elements for d in declared[by_vr[e]]))
+    inputs = [v.name for v in fmi3 if v.causality == "input"]
+    parameters = [str(v.value_reference) for v in fmi3 if v.causality == "parameter"]
+    structure = root.find("ModelStructure")
+    structure.clear()
+
+    def unknown(tag, name, numbers):
+        attributes = {"valueReference": str(vr[name]), "dependencies": " ".join(numbers)}
+        if numbers:
+            attributes["dependenciesKind"] = " ".join("dependent" for _ in numbers)
+        ET.SubElement(structure, tag, attributes)
+
+    outputs = [v.name for v in fmi3 if v.causality == "output"]
+    for o in outputs:
+        unknown("Output", o, [str(vr[d]) for d in declared[o]])
+    for _state, derivative in states:
+        unknown("ContinuousStateDerivative", derivative, [str(vr[d]) for d in declared[derivative]])
+    initial = outputs + [d for _s, d in states if d not in outputs]
+    for v in sorted(initial, key=vr.get):   # the inputs it depends on, and every parameter
+        unknown("InitialUnknown", v, [str(vr[d]) for d in declared[v] if d in inputs] + parameters)
+
+
 def model_description_text(name: str) -> tuple[str, str]:
     """(modelDescription.xml, its instantiation token) of the FMI 3.0 build of ``name``."""
     spec = models.MODELS[name]
 
     def text(token):
-        return to_text(model_description(
+        root = model_description(
             model_name=name, instantiation_token=token, description=spec["description"],
             generation_tool=generation_tool("ftlm_native"), variables=variables(name),
             feedthrough=bool(spec.get("feedthrough", False)), units=models.UNITS,
-            needs_execution_tool=False, can_serialize_fmu_state=True))
+            needs_execution_tool=False, can_serialize_fmu_state=True)
+        add_model_exchange(root, name)
+        return to_text(root)
 
     token = token_for(text(""))
     return text(token), token

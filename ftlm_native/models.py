@@ -27,10 +27,59 @@ from fmu_src.plant_io import rows as plant_rows
 HERE = Path(__file__).resolve().parent
 
 
+# Model Exchange of the native plant: its continuous states in ModelState.x order, each with
+# the variable that is its derivative (the velocities are states and derivatives at once).
+PLANT_STATES = (
+    ("theta1_true", "dtheta1_true"), ("alpha1_true", "dalpha1_true"),
+    ("theta2_true", "dtheta2_true"), ("alpha2_true", "dalpha2_true"),
+    ("dtheta1_true", "ddtheta1"), ("dalpha1_true", "ddalpha1"),
+    ("dtheta2_true", "ddtheta2"), ("dalpha2_true", "ddalpha2"),
+)
+# The accelerations: local variables after every variable of the pythonfmu twin, so the twin's
+# value references stay the native plant's.
+PLANT_ACCELERATIONS = (
+    ("ddtheta1", "rad/s2", "hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true)"),
+    ("ddalpha1", "rad/s2", "deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true)"),
+    ("ddtheta2", "rad/s2", "hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true)"),
+    ("ddalpha2", "rad/s2", "deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true)"),
+)
+# tau_applied follows its input at once, in both interfaces: in Model Exchange it is the torque of
+# the current input; in co-simulation too (a get after a set of tau answers the new torque; after a
+# step, before a new tau is set, it is the torque held over that step)
+_APPLIED = ("after saturation and deadzone, from the current tau{j} (after a step, before a new tau{j} "
+            "is set: the torque held over that step)")
+
+
 def plant_table():
     """The pythonfmu FTLMPlant's variables (fmu_src/plant_io.py): the same names, order, units,
-    descriptions and defaults (PlantParameters'), the sensor models and friction included."""
-    return list(plant_rows())
+    descriptions and defaults (PlantParameters'), the sensor models and friction included; then
+    the accelerations, the derivatives of Model Exchange (local variables)."""
+    rows = []
+    for name, causality, vtype, unit, text, start in plant_rows():
+        if name in ("tau1_applied", "tau2_applied"):
+            text = f"joint {name[3]} torque " + _APPLIED.format(j=name[3])
+        rows.append((name, causality, vtype, unit, text, start))
+    rows += [(name, "local", "Real", unit, text, None) for name, unit, text in PLANT_ACCELERATIONS]
+    return rows
+
+
+def plant_dependencies():
+    """What each output and derivative of the native plant depends on, by name: inputs and, in
+    Model Exchange, continuous states (FMI 2.0 section 3.2.2, ModelStructure). The measured
+    outputs are the true state in Model Exchange (it refuses the sampled sensor models); in
+    co-simulation no output but tau_applied depends on an input."""
+    positions = ["theta1_true", "alpha1_true", "theta2_true", "alpha2_true"]
+    deps = {}
+    for name in ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2"):
+        deps[name] = [f"{name}_true"]
+        deps[f"{name}_true"] = [f"{name}_true"]
+    deps["tau1_applied"] = ["tau1"]
+    deps["tau2_applied"] = ["tau2"]
+    deps["tip_x"] = deps["tip_y"] = positions
+    # q'' (accelerations): every state but theta1 (the model has no gravity) and both torques
+    for name, _unit, _text in PLANT_ACCELERATIONS:
+        deps[name] = [s for s, _ in PLANT_STATES if s != "theta1_true"] + ["tau1", "tau2"]
+    return deps
 
 
 def rigid_arm_table():
@@ -96,7 +145,9 @@ MODELS = {
     "FTLMPlantNative": dict(
         table=plant_table, guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}",
         description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), "
-                    "native C: needs no Python at load time.",
+                    "native C: needs no Python at load time. Co-simulation and Model Exchange (the same "
+                    "accelerations, deadzone and saturation; the sampled sensor models in co-simulation only).",
+        states=PLANT_STATES, dependencies=plant_dependencies, input_outputs=True,
     ),
     "RigidArm2": dict(
         table=rigid_arm_table, guid="{b7d0e4a2-8c31-4f55-a1e7-2a11d0a2c0de}",
@@ -134,6 +185,9 @@ def _fmt(value):
 def model_description(name: str) -> str:
     spec = MODELS[name]
     rows = spec["table"]()
+    index = {r[0]: i + 1 for i, r in enumerate(rows)}   # FMI 2.0 ScalarVariable indices (1-based)
+    states = spec.get("states", ())
+    derivative_of = {d: s for s, d in states}
     used = []
     for r in rows:
         if r[3] and r[3] not in used:
@@ -141,11 +195,16 @@ def model_description(name: str) -> str:
     out = ['<?xml version="1.0" encoding="UTF-8"?>',
            f'<fmiModelDescription fmiVersion="2.0" modelName="{name}" guid="{spec["guid"]}" '
            f'description={quoteattr(spec["description"])} generationTool="ftlm_native/models.py" '
-           'variableNamingConvention="flat" numberOfEventIndicators="0">',
-           f'  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true" '
-           'canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
-           '    <SourceFiles>', f'      <File name="{name}.c"/>', '    </SourceFiles>',
-           '  </CoSimulation>', '  <UnitDefinitions>']
+           'variableNamingConvention="flat" numberOfEventIndicators="0">']
+    if states:   # the same library, both interfaces (FMI 2.0 section 3.3 before 4.3)
+        out += [f'  <ModelExchange modelIdentifier="{name}" completedIntegratorStepNotNeeded="true" '
+                'canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
+                '    <SourceFiles>', f'      <File name="{name}.c"/>', '    </SourceFiles>',
+                '  </ModelExchange>']
+    out += [f'  <CoSimulation modelIdentifier="{name}" canHandleVariableCommunicationStepSize="true" '
+            'canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">',
+            '    <SourceFiles>', f'      <File name="{name}.c"/>', '    </SourceFiles>',
+            '  </CoSimulation>', '  <UnitDefinitions>']
     for u in used:
         exps = UNITS[u]
         if exps:
@@ -161,29 +220,52 @@ def model_description(name: str) -> str:
         attrs = f'name="{vname}" valueReference="{vr}" description={quoteattr(text)} causality="{causality}" variability="{var}"'
         if causality == "parameter":
             attrs += ' initial="exact"'
+        elif causality == "local":
+            attrs += ' initial="calculated"'
         out.append(f'    <ScalarVariable {attrs}>')
         elem = f'      <{vtype}'
         if unit and vtype == "Real":
             elem += f' unit="{unit}"'
+        if vname in derivative_of:
+            elem += f' derivative="{index[derivative_of[vname]]}"'
         if start is not None:
             elem += f' start="{_fmt(start)}"'
         out.append(elem + '/>')
         out.append('    </ScalarVariable>')
     out += ['  </ModelVariables>', '  <ModelStructure>', '    <Outputs>']
-    outputs = [i + 1 for i, r in enumerate(rows) if r[1] == "output"]
+    outputs = [r[0] for r in rows if r[1] == "output"]
     params = [str(i + 1) for i, r in enumerate(rows) if r[1] == "parameter"]
-    # direct feedthrough (the controllers): every output depends on every input at the same instant
-    inputs = [str(i + 1) for i, r in enumerate(rows) if r[1] == "input"] if spec.get("feedthrough") else []
+    input_names = [r[0] for r in rows if r[1] == "input"]
+    if "dependencies" in spec:
+        # per variable: inputs and (Model Exchange) continuous states
+        declared = spec["dependencies"]()
+    else:
+        # direct feedthrough (the controllers): every output depends on every input at the same instant
+        declared = {o: input_names if spec.get("feedthrough") else [] for o in outputs}
 
-    def unknown(i, deps):
-        kinds = f' dependenciesKind="{" ".join("dependent" for _ in deps)}"' if deps and spec.get("feedthrough") else ""
-        return f'      <Unknown index="{i}" dependencies="{" ".join(deps)}"{kinds}/>'
+    def unknown(vname, deps):
+        numbers = [str(index[d]) for d in deps]
+        kinds = (f' dependenciesKind="{" ".join("dependent" for _ in deps)}"'
+                 if deps and spec.get("feedthrough") else "")
+        return f'      <Unknown index="{index[vname]}" dependencies="{" ".join(numbers)}"{kinds}/>'
 
-    for i in outputs:
-        out.append(unknown(i, inputs))
-    out += ['    </Outputs>', '    <InitialUnknowns>']
-    for i in outputs:
-        out.append(unknown(i, inputs + params))
+    for o in outputs:
+        out.append(unknown(o, declared[o]))
+    out.append('    </Outputs>')
+    if states:
+        out.append('    <Derivatives>')
+        for _state, derivative in states:
+            out.append(unknown(derivative, declared[derivative]))
+        out.append('    </Derivatives>')
+    out.append('    <InitialUnknowns>')
+    # at initialization: the inputs an unknown depends on, and every parameter (index order)
+    initial = outputs + [d for _s, d in states if d not in outputs]
+    for v in sorted(initial, key=index.get):
+        deps = [d for d in declared[v] if d in input_names]
+        numbers = [str(index[d]) for d in deps] + params
+        kinds = (f' dependenciesKind="{" ".join("dependent" for _ in numbers)}"'
+                 if deps and spec.get("feedthrough") else "")
+        out.append(f'      <Unknown index="{index[v]}" dependencies="{" ".join(numbers)}"{kinds}/>')
     out += ['    </InitialUnknowns>', '  </ModelStructure>', '</fmiModelDescription>', '']
     return "\n".join(out)
 
@@ -197,17 +279,32 @@ def variables_header(name: str) -> str:
            f'#define MODEL_IDENTIFIER_STRING "{name}"', f'#define MODEL_GUID "{MODELS[name]["guid"]}"',
            f"#define N_VARIABLES {len(rows)}",
            f"#define MODEL_FEEDTHROUGH {1 if MODELS[name].get('feedthrough') else 0}"
-           "  /* 1: outputs depend directly on the inputs of the same instant */", ""]
+           "  /* 1: outputs depend directly on the inputs of the same instant */"]
+    if MODELS[name].get("input_outputs"):
+        out.append("#define MODEL_INPUT_OUTPUTS 1  /* some outputs follow the inputs at once: refreshed at a get */")
+    states = MODELS[name].get("states", ())
+    if states:
+        out.append(f"#define MODEL_CONTINUOUS_STATES {len(states)}  /* Model Exchange: {', '.join(s for s, _ in states)} */")
+    out.append("")
     for vr, r in enumerate(rows):
         out.append(f"#define VR_{r[0]} {vr}")
-    out += ["", "/* causality: 0 input, 1 output, 2 parameter; type: 0 Real, 1 Integer, 2 Boolean */",
+    local = ", 3 local" if any(r[1] == "local" for r in rows) else ""
+    out += ["", f"/* causality: 0 input, 1 output, 2 parameter{local}; type: 0 Real, 1 Integer, 2 Boolean */",
             "static const VariableInfo VARIABLES[N_VARIABLES] = {"]
     for r in rows:
-        caus = {"input": 0, "output": 1, "parameter": 2}[r[1]]
+        caus = {"input": 0, "output": 1, "parameter": 2, "local": 3}[r[1]]
         vtype = {"Real": 0, "Integer": 1, "Boolean": 2}[r[2]]
         start = 0.0 if r[5] is None else float(r[5])
         out.append(f'    {{"{r[0]}", {caus}, {vtype}, {start!r}}},')
-    out += ["};", "", f"#endif /* {guard} */", ""]
+    out.append("};")
+    states = MODELS[name].get("states", ())
+    if states:
+        out += ["", "/* Model Exchange: the continuous states and their derivatives, in <Derivatives> order */",
+                "static const int STATE_VRS[MODEL_CONTINUOUS_STATES] = {"
+                + ", ".join(f"VR_{s}" for s, _ in states) + "};",
+                "static const int DERIVATIVE_VRS[MODEL_CONTINUOUS_STATES] = {"
+                + ", ".join(f"VR_{d}" for _, d in states) + "};"]
+    out += ["", f"#endif /* {guard} */", ""]
     return "\n".join(out)
 
 

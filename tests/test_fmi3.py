@@ -82,7 +82,8 @@ def test_same_variables_units_defaults_and_dependencies_as_fmi2(fmus, model):
     deps3 = dependencies(md3)
     assert {k: d for k, d in deps3.items() if k not in arrays} == dependencies(md2)
     for name in arrays:   # an array output depends on what its elements depend on
-        assert deps3[name] == deps3[{"tau": "tau1", "tau_applied": "tau1_applied"}[name]]
+        elements = {"tau": ("tau1", "tau2"), "tau_applied": ("tau1_applied", "tau2_applied")}[name]
+        assert deps3[name] == sorted({d for e in elements for d in deps3[e]})
     units3 = {u.name: u for u in md3.unitDefinitions}
     assert [d.factor for d in units3["rad"].displayUnits] == [180.0 / math.pi]
 

@@ -1,5 +1,10 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FTLMPlantNative" guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}" description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), native C: needs no Python at load time." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FTLMPlantNative" guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}" description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), native C: needs no Python at load time. Co-simulation and Model Exchange (the same accelerations, deadzone and saturation; the sampled sensor models in co-simulation only)." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
+  <ModelExchange modelIdentifier="FTLMPlantNative" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
+    <SourceFiles>
+      <File name="FTLMPlantNative.c"/>
+    </SourceFiles>
+  </ModelExchange>
   <CoSimulation modelIdentifier="FTLMPlantNative" canHandleVariableCommunicationStepSize="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="FTLMPlantNative.c"/>
@@ -31,6 +36,9 @@
       <BaseUnit kg="1" m="2" s="-1" rad="-1"/>
     </Unit>
     <Unit name="1"/>
+    <Unit name="rad/s2">
+      <BaseUnit rad="1" s="-2"/>
+    </Unit>
   </UnitDefinitions>
   <DefaultExperiment startTime="0.0" stopTime="20.0" stepSize="0.001"/>
   <ModelVariables>
@@ -75,11 +83,11 @@
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="tau1_applied" valueReference="10" description="joint 1 torque after saturation and deadzone (held over the last step)" causality="output" variability="continuous">
+    <ScalarVariable name="tau1_applied" valueReference="10" description="joint 1 torque after saturation and deadzone, from the current tau1 (after a step, before a new tau1 is set: the torque held over that step)" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="tau2_applied" valueReference="11" description="joint 2 torque after saturation and deadzone (held over the last step)" causality="output" variability="continuous">
+    <ScalarVariable name="tau2_applied" valueReference="11" description="joint 2 torque after saturation and deadzone, from the current tau2 (after a step, before a new tau2 is set: the torque held over that step)" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 13 -->
@@ -100,11 +108,11 @@
     </ScalarVariable>
     <!-- index 17 -->
     <ScalarVariable name="dtheta1_true" valueReference="16" description="true hub angular velocity of motor 1 (plant state)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" derivative="15"/>
     </ScalarVariable>
     <!-- index 18 -->
     <ScalarVariable name="dtheta2_true" valueReference="17" description="true hub angular velocity of motor 2 (relative) (plant state)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" derivative="16"/>
     </ScalarVariable>
     <!-- index 19 -->
     <ScalarVariable name="alpha1_true" valueReference="18" description="true deflection of link 1 with respect to hub 1 (plant state)" causality="output" variability="continuous">
@@ -116,11 +124,11 @@
     </ScalarVariable>
     <!-- index 21 -->
     <ScalarVariable name="dalpha1_true" valueReference="20" description="true deflection rate of link 1 (plant state)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" derivative="19"/>
     </ScalarVariable>
     <!-- index 22 -->
     <ScalarVariable name="dalpha2_true" valueReference="21" description="true deflection rate of link 2 (plant state)" causality="output" variability="continuous">
-      <Real unit="rad/s"/>
+      <Real unit="rad/s" derivative="20"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="m_link1" valueReference="22" description="mass of link 1 (default: paper Table 1)" causality="parameter" variability="fixed" initial="exact">
@@ -310,30 +318,56 @@
     <ScalarVariable name="coulomb_smoothing_velocity" valueReference="68" description="friction = -Fc tanh(theta'/v): the v (default: our choice: keeps the per-step friction explicit-stable (Fc dt/(2 J_hub2) ~ 0.02 rad/s for Fc = 0.1 N m))" causality="parameter" variability="fixed" initial="exact">
       <Real unit="rad/s" start="0.05"/>
     </ScalarVariable>
+    <!-- index 70 -->
+    <ScalarVariable name="ddtheta1" valueReference="69" description="hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="17"/>
+    </ScalarVariable>
+    <!-- index 71 -->
+    <ScalarVariable name="ddalpha1" valueReference="70" description="deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="21"/>
+    </ScalarVariable>
+    <!-- index 72 -->
+    <ScalarVariable name="ddtheta2" valueReference="71" description="hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="18"/>
+    </ScalarVariable>
+    <!-- index 73 -->
+    <ScalarVariable name="ddalpha2" valueReference="72" description="deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true)" causality="local" variability="continuous" initial="calculated">
+      <Real unit="rad/s2" derivative="22"/>
+    </ScalarVariable>
   </ModelVariables>
   <ModelStructure>
     <Outputs>
-      <Unknown index="3" dependencies=""/>
-      <Unknown index="4" dependencies=""/>
-      <Unknown index="5" dependencies=""/>
-      <Unknown index="6" dependencies=""/>
-      <Unknown index="7" dependencies=""/>
-      <Unknown index="8" dependencies=""/>
-      <Unknown index="9" dependencies=""/>
-      <Unknown index="10" dependencies=""/>
-      <Unknown index="11" dependencies=""/>
-      <Unknown index="12" dependencies=""/>
-      <Unknown index="13" dependencies=""/>
-      <Unknown index="14" dependencies=""/>
-      <Unknown index="15" dependencies=""/>
-      <Unknown index="16" dependencies=""/>
-      <Unknown index="17" dependencies=""/>
-      <Unknown index="18" dependencies=""/>
-      <Unknown index="19" dependencies=""/>
-      <Unknown index="20" dependencies=""/>
-      <Unknown index="21" dependencies=""/>
-      <Unknown index="22" dependencies=""/>
+      <Unknown index="3" dependencies="15"/>
+      <Unknown index="4" dependencies="16"/>
+      <Unknown index="5" dependencies="17"/>
+      <Unknown index="6" dependencies="18"/>
+      <Unknown index="7" dependencies="19"/>
+      <Unknown index="8" dependencies="20"/>
+      <Unknown index="9" dependencies="21"/>
+      <Unknown index="10" dependencies="22"/>
+      <Unknown index="11" dependencies="1"/>
+      <Unknown index="12" dependencies="2"/>
+      <Unknown index="13" dependencies="15 19 16 20"/>
+      <Unknown index="14" dependencies="15 19 16 20"/>
+      <Unknown index="15" dependencies="15"/>
+      <Unknown index="16" dependencies="16"/>
+      <Unknown index="17" dependencies="17"/>
+      <Unknown index="18" dependencies="18"/>
+      <Unknown index="19" dependencies="19"/>
+      <Unknown index="20" dependencies="20"/>
+      <Unknown index="21" dependencies="21"/>
+      <Unknown index="22" dependencies="22"/>
     </Outputs>
+    <Derivatives>
+      <Unknown index="17" dependencies="17"/>
+      <Unknown index="21" dependencies="21"/>
+      <Unknown index="18" dependencies="18"/>
+      <Unknown index="22" dependencies="22"/>
+      <Unknown index="70" dependencies="19 16 20 17 21 18 22 1 2"/>
+      <Unknown index="71" dependencies="19 16 20 17 21 18 22 1 2"/>
+      <Unknown index="72" dependencies="19 16 20 17 21 18 22 1 2"/>
+      <Unknown index="73" dependencies="19 16 20 17 21 18 22 1 2"/>
+    </Derivatives>
     <InitialUnknowns>
       <Unknown index="3" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="4" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
@@ -343,8 +377,8 @@
       <Unknown index="8" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="9" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="10" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
-      <Unknown index="11" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
-      <Unknown index="12" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="11" dependencies="1 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="12" dependencies="2 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="13" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="14" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="15" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
@@ -355,6 +389,10 @@
       <Unknown index="20" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="21" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
       <Unknown index="22" dependencies="23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="70" dependencies="1 2 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="71" dependencies="1 2 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="72" dependencies="1 2 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
+      <Unknown index="73" dependencies="1 2 23 24 25 26 27 28 29 30 31 32 33 34 35 36 37 38 39 40 41 42 43 44 45 46 47 48 49 50 51 52 53 54 55 56 57 58 59 60 61 62 63 64 65 66 67 68 69"/>
     </InitialUnknowns>
   </ModelStructure>
 </fmiModelDescription>

@@ -13,8 +13,13 @@
  *         the current inputs) -> output values; NULL or a message
  *   - static const char *model_step(Instance *inst, double t, double h);  NULL or a message
  *
+ * A model with continuous states (MODEL_CONTINUOUS_STATES in its table: the plant) also
+ * defines the Model Exchange functions declared in slave_common.h, and this binding then
+ * offers fmi2ModelExchange too (no events: no event indicators, nothing in event mode).
+ *
  * Without feedthrough (the plant) the outputs are computed after initialization and
- * after each step. With MODEL_FEEDTHROUGH (the controllers: the torque at t follows the
+ * after each step; with MODEL_INPUT_OUTPUTS (the plant's tau_applied) a get after a set of an
+ * input computes them again. With MODEL_FEEDTHROUGH (the controllers: the torque at t follows the
  * measurements at t) they are computed lazily, as the pythonfmu adapter does: at the
  * first fmi2Get* after fmi2SetReal (when every input is finite) and at fmi2DoStep before
  * the step, if inputs were set since the last computation.
@@ -71,13 +76,22 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
                               fmi2String resourceLocation, const fmi2CallbackFunctions *functions,
                               fmi2Boolean visible, fmi2Boolean loggingOn) {
     SlaveHost host;
+    Instance *inst;
     (void)resourceLocation; (void)visible;
     if (!functions || !functions->logger) return NULL;
+#ifdef MODEL_CONTINUOUS_STATES
+    if (fmuType != fmi2CoSimulation && fmuType != fmi2ModelExchange) {
+        functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
+                          "%s", "fmi2Instantiate: fmuType is neither fmi2ModelExchange nor fmi2CoSimulation");
+        return NULL;
+    }
+#else
     if (fmuType != fmi2CoSimulation) {
         functions->logger(functions->componentEnvironment, instanceName, fmi2Error, "logStatusError",
                           "%s", "fmi2Instantiate: " MODEL_IDENTIFIER_STRING " supports co-simulation only");
         return NULL;
     }
+#endif
     if (!guid || strcmp(guid, MODEL_GUID) != 0) {
         /* both GUIDs, so that the host sees which FMU (or build) it read the other from */
         char message[400];
@@ -91,7 +105,9 @@ fmi2Component fmi2Instantiate(fmi2String instanceName, fmi2Type fmuType, fmi2Str
         return NULL;
     }
     host.cb = *functions;
-    return new_instance(instanceName, loggingOn, &host);
+    inst = new_instance(instanceName, loggingOn, &host);
+    if (inst) inst->model_exchange = fmuType == fmi2ModelExchange;
+    return inst;
 }
 
 void fmi2FreeInstance(fmi2Component c) { free_instance((Instance *)c); }
@@ -286,3 +302,57 @@ fmi2Status fmi2GetDirectionalDerivative(fmi2Component c, const fmi2ValueReferenc
     (void)u; (void)nu; (void)z; (void)nz; (void)dv; (void)dz;
     return fail((Instance *)c, "fmi2GetDirectionalDerivative", "not supported");
 }
+
+#ifdef MODEL_CONTINUOUS_STATES
+/* ---------------------------------------------------------------- Model Exchange (slave_common.h) */
+fmi2Status fmi2EnterEventMode(fmi2Component c) { return me_set_mode((Instance *)c, "fmi2EnterEventMode"); }
+
+fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *info) {
+    Instance *inst = (Instance *)c;
+    if (me_check(inst, "fmi2NewDiscreteStates", info, 1, 1, "event info") != fmi2OK) return fmi2Error;
+    /* no discrete states, no events: nothing changes, nothing is scheduled */
+    info->newDiscreteStatesNeeded = fmi2False;
+    info->terminateSimulation = fmi2False;
+    info->nominalsOfContinuousStatesChanged = fmi2False;
+    info->valuesOfContinuousStatesChanged = fmi2False;
+    info->nextEventTimeDefined = fmi2False;
+    info->nextEventTime = 0.0;
+    return fmi2OK;
+}
+
+fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c) {
+    return me_set_mode((Instance *)c, "fmi2EnterContinuousTimeMode");
+}
+
+fmi2Status fmi2CompletedIntegratorStep(fmi2Component c, fmi2Boolean noSetFMUStatePriorToCurrentPoint,
+                                       fmi2Boolean *enterEventMode, fmi2Boolean *terminateSimulation) {
+    Instance *inst = (Instance *)c;
+    (void)noSetFMUStatePriorToCurrentPoint;
+    if (me_check(inst, "fmi2CompletedIntegratorStep", NULL, 0, 0, "values") != fmi2OK) return fmi2Error;
+    if (enterEventMode) *enterEventMode = fmi2False;
+    if (terminateSimulation) *terminateSimulation = fmi2False;
+    return fmi2OK;
+}
+
+fmi2Status fmi2SetTime(fmi2Component c, fmi2Real time) { return me_set_time((Instance *)c, "fmi2SetTime", time); }
+
+fmi2Status fmi2SetContinuousStates(fmi2Component c, const fmi2Real x[], size_t nx) {
+    return me_set_states((Instance *)c, "fmi2SetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx) {
+    return me_get_derivatives((Instance *)c, "fmi2GetDerivatives", derivatives, nx);
+}
+
+fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni) {
+    return me_get_event_indicators((Instance *)c, "fmi2GetEventIndicators", eventIndicators, ni);
+}
+
+fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx) {
+    return me_get_states((Instance *)c, "fmi2GetContinuousStates", x, nx);
+}
+
+fmi2Status fmi2GetNominalsOfContinuousStates(fmi2Component c, fmi2Real x_nominal[], size_t nx) {
+    return me_get_nominals((Instance *)c, "fmi2GetNominalsOfContinuousStates", x_nominal, nx);
+}
+#endif

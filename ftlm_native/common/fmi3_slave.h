@@ -20,7 +20,8 @@
  * fmi3FreeInstance) and for a refused get or set, such as an output set by the host or
  * an array read with the wrong nValues (an error of that call only).
  * Co-simulation in step mode only: no event mode, clocks, early return or
- * intermediate update.
+ * intermediate update. A model with continuous states (MODEL_CONTINUOUS_STATES in its
+ * table: the plant) also offers Model Exchange, without events (slave_common.h).
  */
 #ifndef FTLM_FMI3_SLAVE_H
 #define FTLM_FMI3_SLAVE_H
@@ -77,27 +78,39 @@ fmi3Status fmi3SetDebugLogging(fmi3Instance c, fmi3Boolean on, size_t n, const f
     return fmi3OK;
 }
 
+static fmi3Instance instantiate(const char *func, fmi3String instanceName, fmi3String token, fmi3String resourcePath,
+                                fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment environment,
+                                fmi3LogMessageCallback logMessage);
+
 fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
                                          fmi3Boolean visible, fmi3Boolean loggingOn, fmi3Boolean eventModeUsed,
                                          fmi3Boolean earlyReturnAllowed, const fmi3ValueReference required[],
                                          size_t nRequired, fmi3InstanceEnvironment environment,
                                          fmi3LogMessageCallback logMessage,
                                          fmi3IntermediateUpdateCallback intermediateUpdate) {
-    SlaveHost host;
     /* no events, no early return and no intermediate update ever happen: the flags change nothing */
-    (void)resourcePath; (void)visible; (void)eventModeUsed; (void)earlyReturnAllowed; (void)required;
-    (void)nRequired; (void)intermediateUpdate;
+    (void)eventModeUsed; (void)earlyReturnAllowed; (void)required; (void)nRequired; (void)intermediateUpdate;
+    return instantiate("fmi3InstantiateCoSimulation", instanceName, token, resourcePath, visible, loggingOn,
+                       environment, logMessage);
+}
+
+/* An instance of either interface, once the host's instantiation token is checked */
+static fmi3Instance instantiate(const char *func, fmi3String instanceName, fmi3String token, fmi3String resourcePath,
+                                fmi3Boolean visible, fmi3Boolean loggingOn, fmi3InstanceEnvironment environment,
+                                fmi3LogMessageCallback logMessage) {
+    SlaveHost host;
+    (void)resourcePath; (void)visible;
     if (!logMessage) return NULL;
     if (!token || strcmp(token, FMI3_INSTANTIATION_TOKEN) != 0) {
         /* both tokens, so that the host sees which FMU (or build) it read the other from */
         char message[400];
         if (token)
-            snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the host's instantiationToken %.200s "
+            snprintf(message, sizeof message, "%s: the host's instantiationToken %.200s "
                      "does not match this FMU's instantiationToken " FMI3_INSTANTIATION_TOKEN ": not instantiated",
-                     token);
+                     func, token);
         else
-            snprintf(message, sizeof message, "fmi3InstantiateCoSimulation: the host gave no instantiationToken "
-                     "(NULL); this FMU's instantiationToken is " FMI3_INSTANTIATION_TOKEN ": not instantiated");
+            snprintf(message, sizeof message, "%s: the host gave no instantiationToken "
+                     "(NULL); this FMU's instantiationToken is " FMI3_INSTANTIATION_TOKEN ": not instantiated", func);
         logMessage(environment, fmi3Error, "logStatusError", message);
         return NULL;
     }
@@ -109,11 +122,19 @@ fmi3Instance fmi3InstantiateCoSimulation(fmi3String instanceName, fmi3String tok
 fmi3Instance fmi3InstantiateModelExchange(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
                                           fmi3Boolean visible, fmi3Boolean loggingOn,
                                           fmi3InstanceEnvironment environment, fmi3LogMessageCallback logMessage) {
+#ifdef MODEL_CONTINUOUS_STATES
+    /* the same instance and checks as co-simulation's, then marked for Model Exchange */
+    Instance *inst = (Instance *)instantiate("fmi3InstantiateModelExchange", instanceName, token, resourcePath,
+                                             visible, loggingOn, environment, logMessage);
+    if (inst) inst->model_exchange = 1;
+    return inst;
+#else
     (void)instanceName; (void)token; (void)resourcePath; (void)visible; (void)loggingOn;
     if (logMessage)
         logMessage(environment, fmi3Error, "logStatusError",
                    "fmi3InstantiateModelExchange: " MODEL_IDENTIFIER_STRING " supports co-simulation only");
     return NULL;
+#endif
 }
 
 fmi3Instance fmi3InstantiateScheduledExecution(fmi3String instanceName, fmi3String token, fmi3String resourcePath,
@@ -410,6 +431,74 @@ fmi3Status fmi3EnterConfigurationMode(fmi3Instance c) {
 fmi3Status fmi3ExitConfigurationMode(fmi3Instance c) {
     return unsupported(c, "fmi3ExitConfigurationMode", "no structural parameters");
 }
+#ifdef MODEL_CONTINUOUS_STATES
+/* Model Exchange (slave_common.h); in co-simulation, step mode only */
+fmi3Status fmi3EnterEventMode(fmi3Instance c) {
+    Instance *inst = (Instance *)c;
+    if (!NOT_A_LIVE_INSTANCE(inst) && !inst->model_exchange)
+        return unsupported(c, "fmi3EnterEventMode", "hasEventMode=false");
+    return me_set_mode(inst, "fmi3EnterEventMode");
+}
+fmi3Status fmi3EnterStepMode(fmi3Instance c) { return unsupported(c, "fmi3EnterStepMode", "hasEventMode=false"); }
+fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) {
+    return me_check((Instance *)c, "fmi3EvaluateDiscreteStates", NULL, 0, 0, "values");   /* none */
+}
+fmi3Status fmi3UpdateDiscreteStates(fmi3Instance c, fmi3Boolean *discreteStatesNeedUpdate, fmi3Boolean *terminate,
+                                    fmi3Boolean *nominalsChanged, fmi3Boolean *valuesChanged,
+                                    fmi3Boolean *nextEventTimeDefined, fmi3Float64 *nextEventTime) {
+    Instance *inst = (Instance *)c;
+    if (!NOT_A_LIVE_INSTANCE(inst) && !inst->model_exchange)
+        return unsupported(c, "fmi3UpdateDiscreteStates", "hasEventMode=false");
+    if (me_check(inst, "fmi3UpdateDiscreteStates", NULL, 0, 0, "values") != fmi3OK) return fmi3Error;
+    /* no discrete states, no events: nothing changes, nothing is scheduled */
+    if (discreteStatesNeedUpdate) *discreteStatesNeedUpdate = fmi3False;
+    if (terminate) *terminate = fmi3False;
+    if (nominalsChanged) *nominalsChanged = fmi3False;
+    if (valuesChanged) *valuesChanged = fmi3False;
+    if (nextEventTimeDefined) *nextEventTimeDefined = fmi3False;
+    if (nextEventTime) *nextEventTime = 0.0;
+    return fmi3OK;
+}
+fmi3Status fmi3EnterContinuousTimeMode(fmi3Instance c) {
+    return me_set_mode((Instance *)c, "fmi3EnterContinuousTimeMode");
+}
+fmi3Status fmi3CompletedIntegratorStep(fmi3Instance c, fmi3Boolean noSetPrior, fmi3Boolean *enter,
+                                       fmi3Boolean *terminate) {
+    (void)noSetPrior;
+    if (me_check((Instance *)c, "fmi3CompletedIntegratorStep", NULL, 0, 0, "values") != fmi3OK) return fmi3Error;
+    if (enter) *enter = fmi3False;
+    if (terminate) *terminate = fmi3False;
+    return fmi3OK;
+}
+fmi3Status fmi3SetTime(fmi3Instance c, fmi3Float64 t) { return me_set_time((Instance *)c, "fmi3SetTime", t); }
+fmi3Status fmi3SetContinuousStates(fmi3Instance c, const fmi3Float64 x[], size_t n) {
+    return me_set_states((Instance *)c, "fmi3SetContinuousStates", x, n);
+}
+fmi3Status fmi3GetContinuousStateDerivatives(fmi3Instance c, fmi3Float64 dx[], size_t n) {
+    return me_get_derivatives((Instance *)c, "fmi3GetContinuousStateDerivatives", dx, n);
+}
+fmi3Status fmi3GetEventIndicators(fmi3Instance c, fmi3Float64 z[], size_t n) {
+    return me_get_event_indicators((Instance *)c, "fmi3GetEventIndicators", z, n);
+}
+fmi3Status fmi3GetContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t n) {
+    return me_get_states((Instance *)c, "fmi3GetContinuousStates", x, n);
+}
+fmi3Status fmi3GetNominalsOfContinuousStates(fmi3Instance c, fmi3Float64 x[], size_t n) {
+    return me_get_nominals((Instance *)c, "fmi3GetNominalsOfContinuousStates", x, n);
+}
+fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
+    if (!n) return refuse((Instance *)c, "fmi3GetNumberOfEventIndicators", "NULL count pointer");
+    *n = 0;
+    return fmi3OK;
+}
+fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
+    if (NOT_A_LIVE_INSTANCE((Instance *)c)) return fmi3Error;
+    if (!n) return refuse((Instance *)c, "fmi3GetNumberOfContinuousStates", "NULL count pointer");
+    *n = MODEL_CONTINUOUS_STATES;
+    return fmi3OK;
+}
+#else
 fmi3Status fmi3EnterEventMode(fmi3Instance c) { return unsupported(c, "fmi3EnterEventMode", "hasEventMode=false"); }
 fmi3Status fmi3EnterStepMode(fmi3Instance c) { return unsupported(c, "fmi3EnterStepMode", "hasEventMode=false"); }
 fmi3Status fmi3EvaluateDiscreteStates(fmi3Instance c) { return unsupported(c, "fmi3EvaluateDiscreteStates", CS_ONLY); }
@@ -445,6 +534,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance c, size_t *n) {
 fmi3Status fmi3GetNumberOfContinuousStates(fmi3Instance c, size_t *n) {
     (void)n; return unsupported(c, "fmi3GetNumberOfContinuousStates", CS_ONLY);
 }
+#endif
 fmi3Status fmi3GetIntervalDecimal(fmi3Instance c, const fmi3ValueReference vr[], size_t nvr, fmi3Float64 iv[],
                                   fmi3IntervalQualifier q[]) {
     (void)vr; (void)nvr; (void)iv; (void)q; return unsupported(c, "fmi3GetIntervalDecimal", "no clocks");

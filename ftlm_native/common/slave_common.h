@@ -33,7 +33,7 @@
 
 typedef struct {
     const char *name;
-    int causality; /* 0 input, 1 output, 2 parameter */
+    int causality; /* 0 input, 1 output, 2 parameter, 3 local */
     int type;      /* 0 Real, 1 Integer, 2 Boolean */
     double start;
 } VariableInfo;
@@ -73,6 +73,24 @@ static const char *model_configure(Instance *inst);
 static const char *model_outputs(Instance *inst);
 static const char *model_step(Instance *inst, double t, double h);
 
+/* Outputs that follow the inputs at once (the feedthrough models' all; the plant's tau_applied):
+   computed again at a get after a set of an input */
+#ifndef MODEL_INPUT_OUTPUTS
+#define MODEL_INPUT_OUTPUTS MODEL_FEEDTHROUGH
+#endif
+
+#ifdef MODEL_CONTINUOUS_STATES
+/* Model Exchange (a model that defines MODEL_CONTINUOUS_STATES in its table):
+   - model_exchange_refused: NULL, or why these parameters allow co-simulation only (inst->message);
+   - model_get_states / model_set_states: the continuous states, in the order of <Derivatives>;
+   - model_derivatives: their derivatives at inst->m's state and the current inputs; NULL or a message.
+   The outputs are model_outputs' (from the state and the current inputs). */
+static const char *model_exchange_refused(Instance *inst);
+static void model_get_states(const Instance *inst, double x[]);
+static void model_set_states(Instance *inst, const double x[]);
+static const char *model_derivatives(Instance *inst, double dx[]);
+#endif
+
 /* What an FMU state holds: everything of the instance that evolves or was set. */
 typedef struct {
     SlaveState state;
@@ -103,6 +121,7 @@ struct Instance {
     int logging;
     SlaveState state;
     int outputs_stale;          /* feedthrough: inputs were set since the outputs were computed */
+    int model_exchange;         /* instantiated for Model Exchange (else co-simulation) */
     double values[N_VARIABLES];
     double time;
     ModelState m;
@@ -243,19 +262,29 @@ static void set_start_values(Instance *inst) {
     inst->outputs_stale = 1;
 }
 
-static int inputs_finite(const Instance *inst) {
+/* The first non-finite input, or -1 */
+static int non_finite_input(const Instance *inst) {
     int i;
     for (i = 0; i < N_VARIABLES; i++)
-        if (VARIABLES[i].causality == 0 && !finite_value(inst->values[i])) return 0;
-    return 1;
+        if (VARIABLES[i].causality == 0 && !finite_value(inst->values[i])) return i;
+    return -1;
 }
 
-/* Feedthrough: compute stale outputs from the current inputs. Non-finite inputs leave the
-   outputs as they were (the step refuses them, naming the variable). */
+/* Outputs that follow the inputs (MODEL_INPUT_OUTPUTS), and in Model Exchange every output (the
+   states were set): computed again from the current inputs when they are stale. In co-simulation
+   non-finite inputs leave the outputs as they were (the step refuses them, naming the variable);
+   in Model Exchange, where no step follows, the get is refused naming the input. */
 static SlaveStatus refresh_outputs(Instance *inst, const char *func) {
     const char *problem;
-    if (!MODEL_FEEDTHROUGH || !inst->outputs_stale || inst->state != ST_STEP || !inputs_finite(inst))
+    int bad;
+    if (!(MODEL_INPUT_OUTPUTS || inst->model_exchange) || !inst->outputs_stale || inst->state != ST_STEP)
         return SLAVE_OK;
+    bad = non_finite_input(inst);
+    if (bad >= 0) {
+        if (!inst->model_exchange) return SLAVE_OK;
+        return fail(inst, func, "non-finite input %s = %g at t = %.17g: outputs not computed", VARIABLES[bad].name,
+                    inst->values[bad], inst->time);
+    }
     inst->outputs_stale = 0;
     problem = model_outputs(inst);
     if (problem) return fail(inst, func, "t = %.17g: %s", inst->time, problem);
@@ -361,6 +390,10 @@ static SlaveStatus exit_initialization(Instance *inst) {
         return fail(inst, func, "%s: the instance is not in initialization mode", exit_order_problem(inst));
     problem = model_configure(inst);
     if (problem) return fail(inst, func, "invalid parameter: %s", problem);
+#ifdef MODEL_CONTINUOUS_STATES
+    if (inst->model_exchange && (problem = model_exchange_refused(inst)) != NULL)
+        return fail(inst, func, "Model Exchange: %s", problem);
+#endif
     inst->state = ST_STEP;
     inst->outputs_stale = 1;
     if (MODEL_FEEDTHROUGH) return refresh_outputs(inst, func);
@@ -421,6 +454,9 @@ static SlaveStatus check_variable(Instance *inst, const char *func, unsigned int
         int caus = VARIABLES[vr].causality;
         if (caus == 1)
             return refuse(inst, func, "%s is an output (outputs cannot be set): nothing set", VARIABLES[vr].name);
+        if (caus == 3)
+            return refuse(inst, func, "%s is a local variable (calculated, it cannot be set): nothing set",
+                          VARIABLES[vr].name);
         if (caus == 2 && inst->state == ST_STEP)
             return refuse(inst, func, "%s is a parameter with variability fixed: it can only be set before "
                           SLAVE_FMI "ExitInitializationMode: nothing set", VARIABLES[vr].name);
@@ -436,6 +472,7 @@ static SlaveStatus do_step(Instance *inst, double t, double h) {
     int i;
     if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
     if (inst->state != ST_STEP) return fail(inst, func, "called before initialization or after an error");
+    if (inst->model_exchange) return fail(inst, func, "the instance was instantiated for Model Exchange: no steps");
     if (!(h > 0.0 && finite_value(h)))
         return fail(inst, func, "communication step size %g must be finite and > 0", h);
     /* the step must continue the instance's time (the end of its last step, or the start time),
@@ -448,7 +485,9 @@ static SlaveStatus do_step(Instance *inst, double t, double h) {
             return fail(inst, func, "non-finite input %s = %g at t = %.17g: step refused",
                         VARIABLES[i].name, inst->values[i], t);
     }
-    if (refresh_outputs(inst, func) != SLAVE_OK) return SLAVE_ERROR;
+    /* a feedthrough model's outputs before its step (the model may use them); the others' are
+       computed after it */
+    if (MODEL_FEEDTHROUGH && refresh_outputs(inst, func) != SLAVE_OK) return SLAVE_ERROR;
     problem = model_step(inst, t, h);
     if (problem) return fail(inst, func, "t = %.17g: %s", t, problem);
     inst->time = t + h;
@@ -458,6 +497,7 @@ static SlaveStatus do_step(Instance *inst, double t, double h) {
     }
     problem = model_outputs(inst);
     if (problem) return fail(inst, func, "t = %.17g: %s", t + h, problem);
+    inst->outputs_stale = 0;    /* computed from the inputs of the step */
     return SLAVE_OK;
 }
 
@@ -686,3 +726,91 @@ static SlaveStatus deserialize_state(Instance *inst, const char *func, const uns
     *s = state;
     return SLAVE_OK;
 }
+
+#ifdef MODEL_CONTINUOUS_STATES
+/* ---------------------------------------------------------------- Model Exchange
+
+   The same instance, initialized as for co-simulation (model_configure), then driven by the
+   host's integrator: it sets the time, the continuous states and the inputs, and reads the
+   derivatives (model_derivatives) and the outputs (model_outputs, computed again after a set).
+   The model has no events: no event indicators, no discrete states, no time events. */
+
+/* Every call of Model Exchange but the mode changes: an instance instantiated for it, initialized,
+   not failed; the array of n values (n = MODEL_CONTINUOUS_STATES, or 0 event indicators). */
+static SlaveStatus me_check(Instance *inst, const char *func, const void *array, size_t n, size_t expected,
+                            const char *what) {
+    if (NOT_A_LIVE_INSTANCE(inst)) return SLAVE_ERROR;
+    if (!inst->model_exchange) return refuse(inst, func, "the instance was instantiated for co-simulation");
+    if (inst->state == ST_ERROR) return refuse(inst, func, "called after an error");
+    if (inst->state != ST_STEP)
+        return refuse(inst, func, "called before " SLAVE_FMI "ExitInitializationMode or after " SLAVE_FMI
+                      "Terminate (the states follow the parameters at initialization)");
+    if (n != expected)
+        return refuse(inst, func, "%lu %s, this FMU has %lu: nothing done", (unsigned long)n, what,
+                      (unsigned long)expected);
+    if (n > 0 && !array) return refuse(inst, func, "NULL array of %s", what);
+    return SLAVE_OK;
+}
+
+static SlaveStatus me_set_time(Instance *inst, const char *func, double t) {
+    if (me_check(inst, func, NULL, 0, 0, "values") != SLAVE_OK) return SLAVE_ERROR;
+    if (!finite_value(t)) return fail(inst, func, "time %g is not finite", t);
+    inst->time = t;
+    return SLAVE_OK;
+}
+
+static SlaveStatus me_set_states(Instance *inst, const char *func, const double x[], size_t n) {
+    size_t k;
+    if (me_check(inst, func, x, n, MODEL_CONTINUOUS_STATES, "continuous states") != SLAVE_OK) return SLAVE_ERROR;
+    for (k = 0; k < n; k++)
+        if (!finite_value(x[k]))
+            return fail(inst, func, "non-finite continuous state %s = %g at t = %.17g", VARIABLES[STATE_VRS[k]].name,
+                        x[k], inst->time);
+    model_set_states(inst, x);
+    for (k = 0; k < n; k++) inst->values[STATE_VRS[k]] = x[k];
+    inst->outputs_stale = 1;
+    return SLAVE_OK;
+}
+
+static SlaveStatus me_get_states(Instance *inst, const char *func, double x[], size_t n) {
+    if (me_check(inst, func, x, n, MODEL_CONTINUOUS_STATES, "continuous states") != SLAVE_OK) return SLAVE_ERROR;
+    model_get_states(inst, x);
+    return SLAVE_OK;
+}
+
+/* the states' nominal magnitudes: angles and rates of about 1 rad, 1 rad/s */
+static SlaveStatus me_get_nominals(Instance *inst, const char *func, double x[], size_t n) {
+    size_t k;
+    if (me_check(inst, func, x, n, MODEL_CONTINUOUS_STATES, "continuous states") != SLAVE_OK) return SLAVE_ERROR;
+    for (k = 0; k < n; k++) x[k] = 1.0;
+    return SLAVE_OK;
+}
+
+static SlaveStatus me_get_derivatives(Instance *inst, const char *func, double dx[], size_t n) {
+    const char *problem;
+    size_t k;
+    int bad;
+    if (me_check(inst, func, dx, n, MODEL_CONTINUOUS_STATES, "derivatives") != SLAVE_OK) return SLAVE_ERROR;
+    bad = non_finite_input(inst);
+    if (bad >= 0)
+        return fail(inst, func, "non-finite input %s = %g at t = %.17g: derivatives not computed",
+                    VARIABLES[bad].name, inst->values[bad], inst->time);
+    problem = model_derivatives(inst, dx);
+    if (problem) return fail(inst, func, "t = %.17g: %s", inst->time, problem);
+    for (k = 0; k < n; k++)
+        if (!finite_value(dx[k]))
+            return fail(inst, func, "t = %.17g: the derivative of %s is %g (the plant diverged)", inst->time,
+                        VARIABLES[STATE_VRS[k]].name, dx[k]);
+    return SLAVE_OK;
+}
+
+static SlaveStatus me_get_event_indicators(Instance *inst, const char *func, double z[], size_t n) {
+    return me_check(inst, func, z, n, 0, "event indicators");
+}
+
+/* Enter event mode / continuous-time mode (after initialization): without events the two modes
+   answer alike, so the instance accepts every Model Exchange call in either */
+static SlaveStatus me_set_mode(Instance *inst, const char *func) {
+    return me_check(inst, func, NULL, 0, 0, "values");
+}
+#endif

@@ -1,8 +1,15 @@
 /*
  * FTLMPlantNative: the flexible two-link manipulator of ftlm_plant as a native
- * FMI 2.0 co-simulation FMU (no Python needed at load time), with the pythonfmu
- * FTLMPlant's variables (fmu_src/plant_io.py): every parameter of
- * ftlm_plant.PlantParameters, the measured outputs and the *_true outputs.
+ * FMI 2.0 / 3.0 FMU for co-simulation and Model Exchange (no Python needed at load
+ * time), with the pythonfmu FTLMPlant's variables (fmu_src/plant_io.py): every
+ * parameter of ftlm_plant.PlantParameters, the measured outputs and the *_true
+ * outputs, then the accelerations (the derivatives of Model Exchange).
+ *
+ * Model Exchange: the continuous states are x (the *_true outputs), their derivatives
+ * the velocities and the accelerations of the same function the RK4 stepper calls
+ * (accelerations, with the same deadzone, saturation and friction: hub_torques), the
+ * friction at the current velocities (the stepper holds it over a step). The sensor
+ * models are sampled at the communication steps: Model Exchange refuses them.
  *
  * Same equations as ftlm_plant.dynamics.make_fast_accelerations (docs/plant.md,
  * "Fast solve"), the same classical RK4 and Coulomb friction as
@@ -348,6 +355,19 @@ static double applied_torque(const ModelState *m, int j, double tau) {
     return 0.0;
 }
 
+/* The torques on the hubs for commands tau1, tau2 at hub velocities w1, w2: the applied torques
+   (saturation, deadzone) into applied, less the Coulomb friction -Fc tanh(w/v) (Plant._friction)
+   into u */
+static void hub_torques(const ModelState *m, double tau1, double tau2, double w1, double w2, double applied[2],
+                        double u[2]) {
+    u[0] = applied[0] = applied_torque(m, 0, tau1);
+    u[1] = applied[1] = applied_torque(m, 1, tau2);
+    if (m->friction) {
+        u[0] -= m->coulomb[0] * tanh(w1 / m->coulomb_v);
+        u[1] -= m->coulomb[1] * tanh(w2 / m->coulomb_v);
+    }
+}
+
 /* q'' from M = S^T Dm S (ftlm_plant.dynamics.make_fast_accelerations, same operation order) */
 static void accelerations(const ModelState *c, double alpha1, double theta2, double alpha2, double dtheta1,
                           double dalpha1, double dtheta2, double dalpha2, double u1, double u2, double out[4]) {
@@ -377,8 +397,7 @@ static void accelerations(const ModelState *c, double alpha1, double theta2, dou
 
 static const char *model_step(Instance *inst, double t, double dt) {
     ModelState *m = &inst->m;
-    double u1 = applied_torque(m, 0, inst->values[VR_tau1]);
-    double u2 = applied_torque(m, 1, inst->values[VR_tau2]);
+    double u[2], u1, u2;
     int n = m->substeps, i;
     double h = dt / n;
     double half = 0.5 * h;
@@ -387,12 +406,11 @@ static const char *model_step(Instance *inst, double t, double dt) {
     double w1 = m->x[4], v1 = m->x[5], w2 = m->x[6], v2 = m->x[7];
     double k1[4], k2[4], k3[4], k4[4];
     (void)t;
-    m->applied[0] = u1;   /* reported without the friction, as Plant.applied_torques */
-    m->applied[1] = u2;
-    if (m->friction) {    /* from the state at the start of the step, held with the torque */
-        u1 -= m->coulomb[0] * tanh(w1 / m->coulomb_v);
-        u2 -= m->coulomb[1] * tanh(w2 / m->coulomb_v);
-    }
+    /* applied: without the friction, as Plant.applied_torques; the friction from the state at the
+       start of the step, held with the torque */
+    hub_torques(m, inst->values[VR_tau1], inst->values[VR_tau2], w1, w2, m->applied, u);
+    u1 = u[0];
+    u2 = u[1];
     for (i = 0; i < n; i++) {
         double p1w, p1v, p2w, p2v, q1w, q1v, q2w, q2v, r1w, r1v, r2w, r2v;
         accelerations(m, al1, th2, al2, w1, v1, w2, v2, u1, u2, k1);
@@ -434,8 +452,10 @@ static const char *model_outputs(Instance *inst) {
     v[VR_alpha2] = measured[3];
     v[VR_dalpha1] = measured[5];
     v[VR_dalpha2] = measured[7];
-    v[VR_tau1_applied] = m->applied[0];
-    v[VR_tau2_applied] = m->applied[1];
+    /* from the current inputs (after a step, before new ones are set, the torques held over it);
+       non-finite ones (refused by the step) leave the torques of the last step */
+    v[VR_tau1_applied] = finite_value(v[VR_tau1]) ? applied_torque(m, 0, v[VR_tau1]) : m->applied[0];
+    v[VR_tau2_applied] = finite_value(v[VR_tau2]) ? applied_torque(m, 1, v[VR_tau2]) : m->applied[1];
     v[VR_tip_x] = m->L1 * cos(phi1) + m->L2 * cos(phi2);
     v[VR_tip_y] = m->L1 * sin(phi1) + m->L2 * sin(phi2);
     v[VR_theta1_true] = m->x[0];
@@ -446,5 +466,52 @@ static const char *model_outputs(Instance *inst) {
     v[VR_alpha2_true] = m->x[3];
     v[VR_dalpha1_true] = m->x[5];
     v[VR_dalpha2_true] = m->x[7];
+    if (inst->model_exchange && non_finite_input(inst) < 0) {   /* the accelerations at this state and input */
+        double dx[MODEL_CONTINUOUS_STATES];
+        return model_derivatives(inst, dx);
+    }
+    return NULL;
+}
+
+/* ------------------------------------------------------------ Model Exchange */
+
+/* The sensor models (quantisation, noise, velocity filters) are discrete-time, updated at each
+   communication step: with them on, the plant is co-simulation only. */
+static const char *model_exchange_refused(Instance *inst) {
+    static const int sensor_parameters[] = {VR_encoder_lines, VR_deflection_noise_std1, VR_deflection_noise_std2,
+                                            VR_encoder_velocity_cutoff, VR_deflection_velocity_cutoff};
+    size_t i;
+    for (i = 0; i < sizeof sensor_parameters / sizeof sensor_parameters[0]; i++) {
+        int vr = sensor_parameters[i];
+        if (inst->values[vr] != 0.0) {
+            char value[32];
+            snprintf(inst->message, sizeof inst->message,
+                     "%s = %s: the sensor models are sampled at the communication steps (co-simulation only); "
+                     "Model Exchange needs encoder_lines, deflection_noise_std1/2 and the velocity cutoffs at 0",
+                     VARIABLES[vr].name, shortest(inst->values[vr], value));
+            return inst->message;
+        }
+    }
+    return NULL;
+}
+
+static void model_get_states(const Instance *inst, double x[]) { memcpy(x, inst->m.x, sizeof inst->m.x); }
+
+static void model_set_states(Instance *inst, const double x[]) { memcpy(inst->m.x, x, sizeof inst->m.x); }
+
+/* x' = (q', q''): q'' from accelerations (the stepper's function) with the torques of hub_torques
+   at the current inputs and velocities */
+static const char *model_derivatives(Instance *inst, double dx[]) {
+    const ModelState *m = &inst->m;
+    const double *x = m->x;
+    double applied[2], u[2], dd[4];
+    int k;
+    hub_torques(m, inst->values[VR_tau1], inst->values[VR_tau2], x[4], x[6], applied, u);
+    accelerations(m, x[1], x[2], x[3], x[4], x[5], x[6], x[7], u[0], u[1], dd);
+    for (k = 0; k < 4; k++) {
+        dx[k] = x[4 + k];
+        dx[4 + k] = dd[k];
+    }
+    for (k = 0; k < MODEL_CONTINUOUS_STATES; k++) inst->values[DERIVATIVE_VRS[k]] = dx[k];
     return NULL;
 }

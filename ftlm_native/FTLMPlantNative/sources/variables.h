@@ -4,8 +4,10 @@
 
 #define MODEL_IDENTIFIER_STRING "FTLMPlantNative"
 #define MODEL_GUID "{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}"
-#define N_VARIABLES 69
+#define N_VARIABLES 73
 #define MODEL_FEEDTHROUGH 0  /* 1: outputs depend directly on the inputs of the same instant */
+#define MODEL_INPUT_OUTPUTS 1  /* some outputs follow the inputs at once: refreshed at a get */
+#define MODEL_CONTINUOUS_STATES 8  /* Model Exchange: theta1_true, alpha1_true, theta2_true, alpha2_true, dtheta1_true, dalpha1_true, dtheta2_true, dalpha2_true */
 
 #define VR_tau1 0
 #define VR_tau2 1
@@ -76,8 +78,12 @@
 #define VR_coulomb_friction1 66
 #define VR_coulomb_friction2 67
 #define VR_coulomb_smoothing_velocity 68
+#define VR_ddtheta1 69
+#define VR_ddalpha1 70
+#define VR_ddtheta2 71
+#define VR_ddalpha2 72
 
-/* causality: 0 input, 1 output, 2 parameter; type: 0 Real, 1 Integer, 2 Boolean */
+/* causality: 0 input, 1 output, 2 parameter, 3 local; type: 0 Real, 1 Integer, 2 Boolean */
 static const VariableInfo VARIABLES[N_VARIABLES] = {
     {"tau1", 0, 0, 0.0},
     {"tau2", 0, 0, 0.0},
@@ -148,6 +154,14 @@ static const VariableInfo VARIABLES[N_VARIABLES] = {
     {"coulomb_friction1", 2, 0, 0.0},
     {"coulomb_friction2", 2, 0, 0.0},
     {"coulomb_smoothing_velocity", 2, 0, 0.05},
+    {"ddtheta1", 3, 0, 0.0},
+    {"ddalpha1", 3, 0, 0.0},
+    {"ddtheta2", 3, 0, 0.0},
+    {"ddalpha2", 3, 0, 0.0},
 };
+
+/* Model Exchange: the continuous states and their derivatives, in <Derivatives> order */
+static const int STATE_VRS[MODEL_CONTINUOUS_STATES] = {VR_theta1_true, VR_alpha1_true, VR_theta2_true, VR_alpha2_true, VR_dtheta1_true, VR_dalpha1_true, VR_dtheta2_true, VR_dalpha2_true};
+static const int DERIVATIVE_VRS[MODEL_CONTINUOUS_STATES] = {VR_dtheta1_true, VR_dalpha1_true, VR_dtheta2_true, VR_dalpha2_true, VR_ddtheta1, VR_ddalpha1, VR_ddtheta2, VR_ddalpha2};
 
 #endif /* FTLMPLANTNATIVE_VARIABLES_H */

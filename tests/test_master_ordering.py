@@ -1,0 +1,75 @@
+"""The master orders components by the outputs that connections read: an output with direct
+feedthrough that nothing reads (the native plant's tau_applied) makes no loop and orders
+nothing; one that a connection reads does."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+
+from ftlm_cosim.master import Simulation
+from ftlm_io.errors import FtlmError
+
+
+def _component(inputs, outputs):
+    variables = {n: SimpleNamespace(name=n, causality="input") for n in inputs}
+    variables.update({n: SimpleNamespace(name=n, causality="output") for n in outputs})
+    return SimpleNamespace(variables=variables, connectors={n: v for n, v in variables.items()})
+
+
+def _order(components, deps, connections):
+    """Simulation._evaluation_order on a package of stand-in components."""
+    sim = Simulation.__new__(Simulation)
+    sim.package = SimpleNamespace(
+        components=components,
+        connections=[SimpleNamespace(start_element=a, start_connector=b, end_element=c, end_connector=d)
+                     for a, b, c, d in connections])
+    sim._deps = deps
+    return sim._evaluation_order()
+
+
+# SSD order controller first: only the edges decide that the plant comes first
+COMPONENTS = {"controller": _component(["theta1"], ["tau1"]),
+              "plant": _component(["tau1"], ["theta1", "tau1_applied"]),
+              "monitor": _component(["u"], ["y"])}
+DEPS = {"controller": {"tau1": ["theta1"]},                       # feedthrough
+        "plant": {"theta1": [], "tau1_applied": ["tau1"]},        # tau_applied follows tau
+        "monitor": {"y": ["u"]}}
+LOOP = [("plant", "theta1", "controller", "theta1"), ("controller", "tau1", "plant", "tau1")]
+
+
+def test_an_unread_feedthrough_output_makes_no_loop_and_orders_nothing():
+    assert _order(COMPONENTS, DEPS, LOOP) == ["plant", "controller", "monitor"]
+
+
+def test_the_same_plant_without_the_dependency_gives_the_same_order():
+    deps = dict(DEPS, plant={"theta1": [], "tau1_applied": []})
+    assert _order(COMPONENTS, deps, LOOP) == _order(COMPONENTS, DEPS, LOOP)
+
+
+def test_a_read_feedthrough_output_orders_its_component_after_the_source():
+    # tau1_applied read by the monitor: the plant must follow the controller, which follows the
+    # plant (theta1): no variable-level loop, but no component order either, said in one line
+    with pytest.raises(FtlmError, match="components controller, plant(, monitor)? feed each other through direct "
+                                        "feedthrough without a variable-level loop"):
+        _order(COMPONENTS, DEPS, LOOP + [("plant", "tau1_applied", "monitor", "u")])
+
+
+def test_a_read_feedthrough_output_that_closes_a_cycle_is_an_algebraic_loop():
+    controller = _component(["theta1", "applied"], ["tau1"])
+    components = dict(COMPONENTS, controller=controller)
+    deps = dict(DEPS, controller={"tau1": ["theta1", "applied"]})
+    with pytest.raises(FtlmError, match=r"algebraic loop .*plant\.tau1_applied -> controller\.applied"):
+        _order(components, deps, LOOP + [("plant", "tau1_applied", "controller", "applied")])
+
+
+def test_the_native_package_keeps_its_order(built_products):
+    from ftlm_native.build import c_compiler
+
+    if not c_compiler():
+        pytest.skip("no C compiler: the native FMUs cannot be built on this machine")
+    with Simulation(built_products["FTLM_native"]) as native, Simulation(built_products["FTLM"]) as python:
+        assert native._deps["plant"]["tau1_applied"] == ["tau1"]
+        assert python._deps["plant"]["tau1_applied"] == []
+        assert native._order == python._order
+        assert native._order.index("plant") < native._order.index("controller")
