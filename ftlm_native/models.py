@@ -38,10 +38,10 @@ PLANT_STATES = (
 # The accelerations: local variables after every variable of the pythonfmu twin, so the twin's
 # value references stay the native plant's.
 PLANT_ACCELERATIONS = (
-    ("ddtheta1", "rad/s2", "hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true)"),
-    ("ddalpha1", "rad/s2", "deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true)"),
-    ("ddtheta2", "rad/s2", "hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true)"),
-    ("ddalpha2", "rad/s2", "deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true)"),
+    ("ddtheta1", "rad/s2", "hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true; 0 in co-simulation)"),
+    ("ddalpha1", "rad/s2", "deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true; 0 in co-simulation)"),
+    ("ddtheta2", "rad/s2", "hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true; 0 in co-simulation)"),
+    ("ddalpha2", "rad/s2", "deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true; 0 in co-simulation)"),
 )
 # tau_applied follows its input at once, in both interfaces: in Model Exchange it is the torque of
 # the current input; in co-simulation too (a get after a set of tau answers the new torque; after a
@@ -143,7 +143,7 @@ def reference_table():
 
 MODELS = {
     "FTLMPlantNative": dict(
-        table=plant_table, guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}",
+        table=plant_table, guid="{27cd163f-6245-41b2-b581-7765890dbccf}",
         description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), "
                     "native C: needs no Python at load time. Co-simulation and Model Exchange (the same "
                     "accelerations, deadzone and saturation; the sampled sensor models in co-simulation only).",

@@ -56,14 +56,22 @@ def _bits(a):
 
 
 def test_same_interface_as_the_python_plant(product):
+    """The Python plant's variables, then the four accelerations of Model Exchange; the same
+    dependencies on inputs but tau_applied's, which follows its tau in the native plant (in Model
+    Exchange and, so that one declaration is true for both, in co-simulation)."""
     python = read_model_description(str(product["FTLMPlant"]))
     native = read_model_description(str(product["FTLMPlantNative"]))
     assert native.coSimulation.canGetAndSetFMUstate and native.coSimulation.canHandleVariableCommunicationStepSize
-    assert len(native.modelVariables) == len(python.modelVariables) == 2 + 20 + len(PlantParameters.__dataclass_fields__)
+    assert len(python.modelVariables) == 2 + 20 + len(PlantParameters.__dataclass_fields__)
+    assert [v.name for v in native.modelVariables[len(python.modelVariables):]] == [
+        "ddtheta1", "ddalpha1", "ddtheta2", "ddalpha2"]
+    assert all(v.causality == "local" for v in native.modelVariables[len(python.modelVariables):])
     defaults = PlantParameters().as_dict()
     for p, n in zip(python.modelVariables, native.modelVariables):
-        same = ("name", "valueReference", "causality", "variability", "type", "unit", "description")
+        same = ("name", "valueReference", "causality", "variability", "type", "unit")
         assert [getattr(n, a) for a in same] == [getattr(p, a) for a in same], p.name
+        if p.name not in ("tau1_applied", "tau2_applied"):
+            assert n.description == p.description, p.name
         if p.causality == "parameter":
             default = defaults[p.name]
             if p.type == "Real":
@@ -74,11 +82,20 @@ def test_same_interface_as_the_python_plant(product):
                 assert n.start == p.start == ("true" if default else "false"), p.name
 
     def dependencies(unknowns):
-        return [(u.variable.name, sorted(v.name for v in (u.dependencies or []))) for u in unknowns]
+        return [(u.variable.name,
+                 sorted(v.name for v in (u.dependencies or []) if v.causality in ("input", "parameter")))
+                for u in unknowns]
 
-    assert dependencies(native.outputs) == dependencies(python.outputs)
-    assert all(deps == [] for _, deps in dependencies(native.outputs))   # no direct feedthrough
-    assert dependencies(native.initialUnknowns) == dependencies(python.initialUnknowns)
+    feedthrough = {"tau1_applied": ["tau1"], "tau2_applied": ["tau2"]}
+    assert dependencies(native.outputs) == [(name, feedthrough.get(name, []))
+                                            for name, _ in dependencies(python.outputs)]
+    assert all(deps == [] for _, deps in dependencies(python.outputs))   # no direct feedthrough
+    # at initialization: every parameter, and tau_applied its tau; the accelerations the torques
+    python_initial = dict(dependencies(python.initialUnknowns))
+    native_initial = dict(dependencies(native.initialUnknowns))
+    for name, deps in python_initial.items():
+        assert native_initial[name] == sorted(deps + feedthrough.get(name, [])), name
+    assert set(native_initial) - set(python_initial) == {"ddtheta1", "ddalpha1", "ddtheta2", "ddalpha2"}
 
 
 @pytest.fixture(scope="module")

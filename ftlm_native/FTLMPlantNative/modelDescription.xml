@@ -1,5 +1,5 @@
 <?xml version="1.0" encoding="UTF-8"?>
-<fmiModelDescription fmiVersion="2.0" modelName="FTLMPlantNative" guid="{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}" description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), native C: needs no Python at load time. Co-simulation and Model Exchange (the same accelerations, deadzone and saturation; the sampled sensor models in co-simulation only)." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
+<fmiModelDescription fmiVersion="2.0" modelName="FTLMPlantNative" guid="{27cd163f-6245-41b2-b581-7765890dbccf}" description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), native C: needs no Python at load time. Co-simulation and Model Exchange (the same accelerations, deadzone and saturation; the sampled sensor models in co-simulation only)." generationTool="ftlm_native/models.py" variableNamingConvention="flat" numberOfEventIndicators="0">
   <ModelExchange modelIdentifier="FTLMPlantNative" completedIntegratorStepNotNeeded="true" canGetAndSetFMUstate="true" canSerializeFMUstate="true" canNotUseMemoryManagementFunctions="true">
     <SourceFiles>
       <File name="FTLMPlantNative.c"/>
@@ -319,19 +319,19 @@
       <Real unit="rad/s" start="0.05"/>
     </ScalarVariable>
     <!-- index 70 -->
-    <ScalarVariable name="ddtheta1" valueReference="69" description="hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="ddtheta1" valueReference="69" description="hub angular acceleration of motor 1 (Model Exchange: derivative of dtheta1_true; 0 in co-simulation)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="17"/>
     </ScalarVariable>
     <!-- index 71 -->
-    <ScalarVariable name="ddalpha1" valueReference="70" description="deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="ddalpha1" valueReference="70" description="deflection acceleration of link 1 (Model Exchange: derivative of dalpha1_true; 0 in co-simulation)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="21"/>
     </ScalarVariable>
     <!-- index 72 -->
-    <ScalarVariable name="ddtheta2" valueReference="71" description="hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="ddtheta2" valueReference="71" description="hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true; 0 in co-simulation)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="18"/>
     </ScalarVariable>
     <!-- index 73 -->
-    <ScalarVariable name="ddalpha2" valueReference="72" description="deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true)" causality="local" variability="continuous" initial="calculated">
+    <ScalarVariable name="ddalpha2" valueReference="72" description="deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true; 0 in co-simulation)" causality="local" variability="continuous" initial="calculated">
       <Real unit="rad/s2" derivative="22"/>
     </ScalarVariable>
   </ModelVariables>

@@ -3,7 +3,7 @@
 #define FTLMPLANTNATIVE_VARIABLES_H
 
 #define MODEL_IDENTIFIER_STRING "FTLMPlantNative"
-#define MODEL_GUID "{6f1c3b52-4a7e-4c1d-9a39-0f71a9e1c0de}"
+#define MODEL_GUID "{27cd163f-6245-41b2-b581-7765890dbccf}"
 #define N_VARIABLES 73
 #define MODEL_FEEDTHROUGH 0  /* 1: outputs depend directly on the inputs of the same instant */
 #define MODEL_INPUT_OUTPUTS 1  /* some outputs follow the inputs at once: refreshed at a get */
