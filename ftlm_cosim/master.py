@@ -466,10 +466,15 @@ class Simulation:
                     if indeg[b] == 0:
                         ready.append(b)
                         ready.sort(key=names.index)
+        self._order_problem = None
         if len(order) != len(names) or any(a in bs for a, bs in comp_edges.items()):
+            # Gauss-Seidel would have to read some outputs of a component before others; Jacobi
+            # reads every output after the step and needs no order: it runs in SSD order
             rest = [n for n in names if n not in order] or [a for a, bs in comp_edges.items() if a in bs]
-            raise FtlmError("components " + ", ".join(rest) + " feed each other through direct feedthrough "
-                            "without a variable-level loop; per-output evaluation is not supported")
+            self._order_problem = ("components " + ", ".join(rest) + " feed each other through direct "
+                                   "feedthrough without a variable-level loop; per-output evaluation is not "
+                                   "supported by Gauss-Seidel coupling (--coupling jacobi runs it)")
+            return names
         return order
 
     def _build_buffers(self, signals):
@@ -599,6 +604,8 @@ class Simulation:
         coupling = GAUSS_SEIDEL if coupling is None else coupling
         if coupling not in COUPLINGS:
             raise FtlmError(f"coupling {coupling!r}: expected one of {', '.join(COUPLINGS)}")
+        if coupling == GAUSS_SEIDEL and self._order_problem:
+            raise FtlmError(self._order_problem)
         kind = "memory" if output is None else ("parquet" if Path(output).suffix.lower() == ".parquet" else "csv")
         t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size, len(self.columns), kind, force)
         ns = nanosecond_clock(t0, h, t_end) if coupling == JACOBI else None
