@@ -14,9 +14,8 @@ The inputs come from one closed-loop run of our master (``ftlm_cosim.master``) o
 the SSP that contains the FMU as a component, at the FMU's default parameters
 (the build refuses if the SSP binds other values): ``<Model>_in.csv`` is what
 the FMU received at each communication point. ``<Model>_ref.csv`` is the FMU
-replayed alone over those inputs in the master's order (set the inputs whose
-sources the master evaluates first, read the outputs, set the others, step), all
-Real/Integer/Boolean outputs; the build checks that its
+replayed alone over those inputs in the master's order (set inputs, read
+outputs, step), all Real/Integer/Boolean outputs; the build checks that its
 Real outputs equal the closed-loop recording bit for bit. An importer that feeds ``_in.csv`` to the
 FMU alone must reproduce ``_ref.csv`` (fmpy: ``python -m fmpy.cross_check
 --fmus_dir <out>/fmus --simulate``). A direct-feedthrough FMU (the
@@ -68,7 +67,7 @@ def write_bundle(out_dir, model: str, fmu_path: Path, ssp_path: Path, component:
                  stop_time: float = CROSS_CHECK_STOP_TIME, step_size: float = CROSS_CHECK_STEP_SIZE,
                  run_cache: dict | None = None, fmi_version: int = 2) -> Path:
     """One bundle folder for ``model`` (the FMU at ``fmu_path``, ``component`` of ``ssp_path``)."""
-    from ftlm_cosim.master import Simulation
+    from ftlm_cosim.master import simulate
     from ssp.package import SSPPackage
 
     def _literal(start) -> float:   # a modelDescription start value: a number, or a Boolean's true/false
@@ -87,21 +86,15 @@ def write_bundle(out_dir, model: str, fmu_path: Path, ssp_path: Path, component:
         inputs = [k.name for k in comp.connectors.values() if k.kind == "input" and k.type == "Real"]
         outputs = [k.name for k in comp.connectors.values() if k.kind == "output" and k.type == "Real"]
     key = (str(ssp_path), stop_time, step_size)
-    cached = (run_cache or {}).get(key)
-    if cached is None:
-        with Simulation(ssp_path) as sim:
-            result = sim.run(stop_time=stop_time, step_size=step_size, progress=False)
-            # per component, the inputs the master sets after reading its outputs (their sources
-            # come later in its order: the plant's torques)
-            late = {c.name: set(c.u_names[c.n1:]) for c in sim._comps}
-        cached = (result, late)
+    result = (run_cache or {}).get(key)
+    if result is None:
+        result = simulate(ssp_path, stop_time=stop_time, step_size=step_size, progress=False)
         if run_cache is not None:
-            run_cache[key] = cached
-    result, late = cached
+            run_cache[key] = result
     cols = {c: i for i, c in enumerate(result.columns)}
     data = result.data
     u = data[:, [cols[f"{component}.{n}"] for n in inputs]]
-    names, ref = _replay(fmu_path, data[:, 0], inputs, u, fmi_version, late=late[component])
+    names, ref = _replay(fmu_path, data[:, 0], inputs, u, fmi_version)
     for j, n in enumerate(names):
         col = cols.get(f"{component}.{n}")
         if col is not None and not np.array_equal(ref[:, j], data[:, col]):
@@ -133,18 +126,14 @@ def write_bundle(out_dir, model: str, fmu_path: Path, ssp_path: Path, component:
            "preload libpython (see docs/interop.md).\n" if _is_pythonfmu(fmu_path) else
            "* Native C FMU (sources included): no run-time dependency besides libc and libm.\n")
         + f"* Direct-feedthrough outputs sampled after {step_call}, before the next inputs are set, lag the "
-        "reference by one sample; this is within the cross-check tolerance.\n"
-        + (f"* The reference reads the outputs before it sets {', '.join(sorted(late[component]))} (as the "
-           "closed loop does): an output that follows those inputs at once (the plant's tau_applied) is, in "
-           "the reference, the value of the last step, one sample behind an importer that sets the inputs "
-           "first.\n" if late[component] else ""))
+        "reference by one sample; this is within the cross-check tolerance.\n")
     return target
 
 
-def _replay(fmu_path, times, inputs, u, fmi_version=2, late=()):
+def _replay(fmu_path, times, inputs, u, fmi_version=2):
     """The FMU alone over the recorded inputs, with the master's order at each communication
-    point (set the inputs but ``late``, read outputs, set ``late``, then step): (output names,
-    values) of every scalar Real/Integer/Boolean (FMI 3.0: Float64/Int32/Boolean) output."""
+    point (set inputs, read outputs, then step): (output names, values) of every scalar
+    Real/Integer/Boolean (FMI 3.0: Float64/Int32/Boolean) output."""
     from fmpy import extract, read_model_description
 
     md = read_model_description(str(fmu_path), validate=False)
@@ -171,17 +160,14 @@ def _replay(fmu_path, times, inputs, u, fmi_version=2, late=()):
             getters = {"Float64": fmu.getFloat64, "Int32": fmu.getInt32, "Boolean": fmu.getBoolean}
             set_real = fmu.setFloat64
         fmu.exitInitializationMode()
-        first = [j for j, n in enumerate(inputs) if n not in late]
-        after = [j for j, n in enumerate(inputs) if n in late]
+        vr_in = [var[n].valueReference for n in inputs]
         groups = {t: [i for i, v in enumerate(outs) if v.type == t] for t in types}
         for k, t in enumerate(times):
-            if first:
-                set_real([var[inputs[j]].valueReference for j in first], [u[k, j] for j in first])
+            if vr_in:
+                set_real(vr_in, list(u[k]))
             for typ, idx in groups.items():
                 if idx:
                     rows[k, idx] = getters[typ]([outs[i].valueReference for i in idx])
-            if after:
-                set_real([var[inputs[j]].valueReference for j in after], [u[k, j] for j in after])
             if k + 1 < len(times):
                 fmu.doStep(currentCommunicationPoint=float(t), communicationStepSize=float(times[k + 1] - t))
         fmu.terminate()
