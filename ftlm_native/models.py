@@ -43,11 +43,9 @@ PLANT_ACCELERATIONS = (
     ("ddtheta2", "rad/s2", "hub angular acceleration of motor 2 (Model Exchange: derivative of dtheta2_true; 0 in co-simulation)"),
     ("ddalpha2", "rad/s2", "deflection acceleration of link 2 (Model Exchange: derivative of dalpha2_true; 0 in co-simulation)"),
 )
-# tau_applied follows its input at once, in both interfaces: in Model Exchange it is the torque of
-# the current input; in co-simulation too (a get after a set of tau answers the new torque; after a
-# step, before a new tau is set, it is the torque held over that step)
-_APPLIED = ("after saturation and deadzone, from the current tau{j} (after a step, before a new tau{j} "
-            "is set: the torque held over that step)")
+# tau_applied: in co-simulation the torque held over the last step (as the pythonfmu twin's); in
+# Model Exchange the torque of the current input, hence its declared dependency on tau
+_APPLIED = "; in Model Exchange, of the current tau{j}"
 
 
 def plant_table():
@@ -57,7 +55,7 @@ def plant_table():
     rows = []
     for name, causality, vtype, unit, text, start in plant_rows():
         if name in ("tau1_applied", "tau2_applied"):
-            text = f"joint {name[3]} torque " + _APPLIED.format(j=name[3])
+            text += _APPLIED.format(j=name[3])
         rows.append((name, causality, vtype, unit, text, start))
     rows += [(name, "local", "Real", unit, text, None) for name, unit, text in PLANT_ACCELERATIONS]
     return rows
@@ -67,7 +65,9 @@ def plant_dependencies():
     """What each output and derivative of the native plant depends on, by name: inputs and, in
     Model Exchange, continuous states (FMI 2.0 section 3.2.2, ModelStructure). The measured
     outputs are the true state in Model Exchange (it refuses the sampled sensor models); in
-    co-simulation no output but tau_applied depends on an input."""
+    co-simulation no output but tau_applied depends on an input, and that one in Model Exchange
+    only: in co-simulation it is the torque held over the last step, so the declaration is
+    conservative there (one ModelStructure serves both interfaces)."""
     positions = ["theta1_true", "alpha1_true", "theta2_true", "alpha2_true"]
     deps = {}
     for name in ("theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2"):
@@ -147,7 +147,7 @@ MODELS = {
         description="Flexible two-link manipulator (same equations, RK4 and operation order as ftlm_plant), "
                     "native C: needs no Python at load time. Co-simulation and Model Exchange (the same "
                     "accelerations, deadzone and saturation; the sampled sensor models in co-simulation only).",
-        states=PLANT_STATES, dependencies=plant_dependencies, input_outputs=True,
+        states=PLANT_STATES, dependencies=plant_dependencies,
     ),
     "RigidArm2": dict(
         table=rigid_arm_table, guid="{b7d0e4a2-8c31-4f55-a1e7-2a11d0a2c0de}",
@@ -280,8 +280,6 @@ def variables_header(name: str) -> str:
            f"#define N_VARIABLES {len(rows)}",
            f"#define MODEL_FEEDTHROUGH {1 if MODELS[name].get('feedthrough') else 0}"
            "  /* 1: outputs depend directly on the inputs of the same instant */"]
-    if MODELS[name].get("input_outputs"):
-        out.append("#define MODEL_INPUT_OUTPUTS 1  /* some outputs follow the inputs at once: refreshed at a get */")
     states = MODELS[name].get("states", ())
     if states:
         out.append(f"#define MODEL_CONTINUOUS_STATES {len(states)}  /* Model Exchange: {', '.join(s for s, _ in states)} */")

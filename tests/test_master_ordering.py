@@ -41,7 +41,7 @@ COMPONENTS = {"controller": _component(["theta1"], ["tau1"]),
               "plant": _component(["tau1"], ["theta1", "tau1_applied"]),
               "monitor": _component(["u"], ["y"])}
 DEPS = {"controller": {"tau1": ["theta1"]},                       # feedthrough
-        "plant": {"theta1": [], "tau1_applied": ["tau1"]},        # tau_applied follows tau
+        "plant": {"theta1": [], "tau1_applied": ["tau1"]},        # tau_applied declared on tau
         "monitor": {"y": ["u"]}}
 LOOP = [("plant", "theta1", "controller", "theta1"), ("controller", "tau1", "plant", "tau1")]
 

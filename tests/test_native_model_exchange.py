@@ -214,23 +214,30 @@ def test_model_exchange_refuses_the_sampled_sensor_models_naming_the_parameter(p
         model.close()
 
 
-def test_a_co_simulation_instance_answers_tau_applied_from_the_current_tau(plants):
-    """The declared dependency tau1 -> tau1_applied holds in co-simulation too: a get after a
-    set answers the new torque, without a step; the step holds it; the state is unchanged."""
+def test_co_simulation_reports_the_torque_held_over_the_last_step_as_the_python_twin(plants, built_products):
+    """In co-simulation tau_applied is the torque held over the last step (the declared
+    dependency on tau is Model Exchange's, conservative here): a get between a set and a step
+    answers as the pythonfmu FTLMPlant does, the held torque; the step applies the new one."""
     from fmu_tools import OpenedFMU
 
-    fmu = OpenedFMU(str(plants[2]))
-    try:
-        fmu.initialize()
-        assert fmu.get("tau1_applied", "tau2_applied") == [0.0, 0.0]
-        fmu.set("tau1", 3.0)
-        fmu.set("tau2", -1.5)
-        assert fmu.get("tau1_applied", "tau2_applied", "theta1") == [2.0, -0.5, 0.0]
-        fmu.slave.doStep(0.0, 1e-3)
-        assert fmu.get("tau1_applied", "tau2_applied") == [2.0, -0.5]
-        assert fmu.get("theta1")[0] > 0.0
-        with pytest.raises(FMICallException):
-            fmu.slave.setReal([fmu.vr["ddtheta1"]], [1.0])
-        assert "ddtheta1 is a local variable (calculated, it cannot be set): nothing set" in fmu.log_text()
-    finally:
-        fmu.close()
+    answers = {}
+    for name, path in (("native", plants[2]), ("python", built_products["FTLMPlant"])):
+        fmu = OpenedFMU(str(path))
+        try:
+            fmu.initialize()
+            seen = [fmu.get("tau1_applied", "tau2_applied")]
+            fmu.set("tau1", 3.0)
+            fmu.set("tau2", -1.5)
+            seen.append(fmu.get("tau1_applied", "tau2_applied"))
+            fmu.slave.doStep(0.0, 1e-3)
+            seen.append(fmu.get("tau1_applied", "tau2_applied", "theta1"))
+            answers[name] = seen
+            if name == "native":
+                with pytest.raises(FMICallException):
+                    fmu.slave.setReal([fmu.vr["ddtheta1"]], [1.0])
+                assert "ddtheta1 is a local variable (calculated, it cannot be set): nothing set" in fmu.log_text()
+        finally:
+            fmu.close()
+    assert answers["native"][:2] == [[0.0, 0.0], [0.0, 0.0]]
+    assert answers["native"][2][:2] == [2.0, -0.5] and answers["native"][2][2] > 0.0
+    assert answers["native"] == answers["python"]

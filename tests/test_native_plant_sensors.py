@@ -57,8 +57,8 @@ def _bits(a):
 
 def test_same_interface_as_the_python_plant(product):
     """The Python plant's variables, then the four accelerations of Model Exchange; the same
-    dependencies on inputs but tau_applied's, which follows its tau in the native plant (in Model
-    Exchange and, so that one declaration is true for both, in co-simulation)."""
+    dependencies on inputs but tau_applied's: the native plant declares it depends on its tau
+    (true in Model Exchange, conservative in co-simulation: one ModelStructure serves both)."""
     python = read_model_description(str(product["FTLMPlant"]))
     native = read_model_description(str(product["FTLMPlantNative"]))
     assert native.coSimulation.canGetAndSetFMUstate and native.coSimulation.canHandleVariableCommunicationStepSize

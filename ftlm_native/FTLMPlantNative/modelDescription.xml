@@ -83,11 +83,11 @@
       <Real unit="rad/s"/>
     </ScalarVariable>
     <!-- index 11 -->
-    <ScalarVariable name="tau1_applied" valueReference="10" description="joint 1 torque after saturation and deadzone, from the current tau1 (after a step, before a new tau1 is set: the torque held over that step)" causality="output" variability="continuous">
+    <ScalarVariable name="tau1_applied" valueReference="10" description="joint 1 torque after saturation and deadzone (held over the last step); in Model Exchange, of the current tau1" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 12 -->
-    <ScalarVariable name="tau2_applied" valueReference="11" description="joint 2 torque after saturation and deadzone, from the current tau2 (after a step, before a new tau2 is set: the torque held over that step)" causality="output" variability="continuous">
+    <ScalarVariable name="tau2_applied" valueReference="11" description="joint 2 torque after saturation and deadzone (held over the last step); in Model Exchange, of the current tau2" causality="output" variability="continuous">
       <Real unit="N.m"/>
     </ScalarVariable>
     <!-- index 13 -->

@@ -18,8 +18,7 @@
  * offers fmi2ModelExchange too (no events: no event indicators, nothing in event mode).
  *
  * Without feedthrough (the plant) the outputs are computed after initialization and
- * after each step; with MODEL_INPUT_OUTPUTS (the plant's tau_applied) a get after a set of an
- * input computes them again. With MODEL_FEEDTHROUGH (the controllers: the torque at t follows the
+ * after each step (in Model Exchange, at a get after a set of the states or the inputs). With MODEL_FEEDTHROUGH (the controllers: the torque at t follows the
  * measurements at t) they are computed lazily, as the pythonfmu adapter does: at the
  * first fmi2Get* after fmi2SetReal (when every input is finite) and at fmi2DoStep before
  * the step, if inputs were set since the last computation.

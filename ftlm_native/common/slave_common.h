@@ -73,12 +73,6 @@ static const char *model_configure(Instance *inst);
 static const char *model_outputs(Instance *inst);
 static const char *model_step(Instance *inst, double t, double h);
 
-/* Outputs that follow the inputs at once (the feedthrough models' all; the plant's tau_applied):
-   computed again at a get after a set of an input */
-#ifndef MODEL_INPUT_OUTPUTS
-#define MODEL_INPUT_OUTPUTS MODEL_FEEDTHROUGH
-#endif
-
 #ifdef MODEL_CONTINUOUS_STATES
 /* Model Exchange (a model that defines MODEL_CONTINUOUS_STATES in its table):
    - model_exchange_refused: NULL, or why these parameters allow co-simulation only (inst->message);
@@ -270,14 +264,14 @@ static int non_finite_input(const Instance *inst) {
     return -1;
 }
 
-/* Outputs that follow the inputs (MODEL_INPUT_OUTPUTS), and in Model Exchange every output (the
-   states were set): computed again from the current inputs when they are stale. In co-simulation
+/* A feedthrough model's outputs, and in Model Exchange every output (the states or inputs were
+   set): computed again from the current inputs when they are stale. In co-simulation
    non-finite inputs leave the outputs as they were (the step refuses them, naming the variable);
    in Model Exchange, where no step follows, the get is refused naming the input. */
 static SlaveStatus refresh_outputs(Instance *inst, const char *func) {
     const char *problem;
     int bad;
-    if (!(MODEL_INPUT_OUTPUTS || inst->model_exchange) || !inst->outputs_stale || inst->state != ST_STEP)
+    if (!(MODEL_FEEDTHROUGH || inst->model_exchange) || !inst->outputs_stale || inst->state != ST_STEP)
         return SLAVE_OK;
     bad = non_finite_input(inst);
     if (bad >= 0) {

@@ -452,10 +452,15 @@ static const char *model_outputs(Instance *inst) {
     v[VR_alpha2] = measured[3];
     v[VR_dalpha1] = measured[5];
     v[VR_dalpha2] = measured[7];
-    /* from the current inputs (after a step, before new ones are set, the torques held over it);
-       non-finite ones (refused by the step) leave the torques of the last step */
-    v[VR_tau1_applied] = finite_value(v[VR_tau1]) ? applied_torque(m, 0, v[VR_tau1]) : m->applied[0];
-    v[VR_tau2_applied] = finite_value(v[VR_tau2]) ? applied_torque(m, 1, v[VR_tau2]) : m->applied[1];
+    /* co-simulation: the torques held over the last step (Plant.applied_torques); Model Exchange:
+       those of the current inputs (a non-finite one is refused by the get, naming it) */
+    if (inst->model_exchange && finite_value(v[VR_tau1]) && finite_value(v[VR_tau2])) {
+        v[VR_tau1_applied] = applied_torque(m, 0, v[VR_tau1]);
+        v[VR_tau2_applied] = applied_torque(m, 1, v[VR_tau2]);
+    } else {
+        v[VR_tau1_applied] = m->applied[0];
+        v[VR_tau2_applied] = m->applied[1];
+    }
     v[VR_tip_x] = m->L1 * cos(phi1) + m->L2 * cos(phi2);
     v[VR_tip_y] = m->L1 * sin(phi1) + m->L2 * sin(phi2);
     v[VR_theta1_true] = m->x[0];

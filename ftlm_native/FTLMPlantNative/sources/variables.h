@@ -6,7 +6,6 @@
 #define MODEL_GUID "{27cd163f-6245-41b2-b581-7765890dbccf}"
 #define N_VARIABLES 73
 #define MODEL_FEEDTHROUGH 0  /* 1: outputs depend directly on the inputs of the same instant */
-#define MODEL_INPUT_OUTPUTS 1  /* some outputs follow the inputs at once: refreshed at a get */
 #define MODEL_CONTINUOUS_STATES 8  /* Model Exchange: theta1_true, alpha1_true, theta2_true, alpha2_true, dtheta1_true, dalpha1_true, dtheta2_true, dalpha2_true */
 
 #define VR_tau1 0
