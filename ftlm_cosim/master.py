@@ -400,12 +400,17 @@ class Simulation:
 
         succ: dict[tuple[str, str], list[tuple[tuple[str, str], str]]] = {}
         comp_edges: dict[str, set[str]] = {n: set() for n in pkg.components}
+        # Only outputs that a connection reads order the components: an output read by none (the
+        # plant's tau_applied, which follows its tau at once) feeds nothing, so it makes no loop
+        # and does not put its component after the source of that input; it is recorded as the
+        # component answers in its turn (the plant's: the torque held over the last step).
+        read = {(c.start_element, c.start_connector) for c in pkg.connections}
         for c in pkg.connections:
             deps = self._deps[c.end_element]
             for out, dl in deps.items():
                 if dl is None:
                     dl = [v.name for v in pkg.components[c.end_element].variables.values() if v.causality == "input"]
-                if c.end_connector in dl:
+                if c.end_connector in dl and (c.end_element, out) in read:
                     succ.setdefault((c.start_element, c.start_connector), []).append(
                         ((c.end_element, out), f"{c.end_element}.{c.end_connector}"))
                     comp_edges[c.start_element].add(c.end_element)
@@ -461,10 +466,15 @@ class Simulation:
                     if indeg[b] == 0:
                         ready.append(b)
                         ready.sort(key=names.index)
+        self._order_problem = None
         if len(order) != len(names) or any(a in bs for a, bs in comp_edges.items()):
+            # Gauss-Seidel would have to read some outputs of a component before others; Jacobi
+            # reads every output after the step and needs no order: it runs in SSD order
             rest = [n for n in names if n not in order] or [a for a, bs in comp_edges.items() if a in bs]
-            raise FtlmError("components " + ", ".join(rest) + " feed each other through direct feedthrough "
-                            "without a variable-level loop; per-output evaluation is not supported")
+            self._order_problem = ("components " + ", ".join(rest) + " feed each other through direct "
+                                   "feedthrough without a variable-level loop; per-output evaluation is not "
+                                   "supported by Gauss-Seidel coupling (--coupling jacobi runs it)")
+            return names
         return order
 
     def _build_buffers(self, signals):
@@ -594,6 +604,8 @@ class Simulation:
         coupling = GAUSS_SEIDEL if coupling is None else coupling
         if coupling not in COUPLINGS:
             raise FtlmError(f"coupling {coupling!r}: expected one of {', '.join(COUPLINGS)}")
+        if coupling == GAUSS_SEIDEL and self._order_problem:
+            raise FtlmError(self._order_problem)
         kind = "memory" if output is None else ("parquet" if Path(output).suffix.lower() == ".parquet" else "csv")
         t0, t_end, h, n_steps = experiment(pkg, start_time, stop_time, step_size, len(self.columns), kind, force)
         ns = nanosecond_clock(t0, h, t_end) if coupling == JACOBI else None
