@@ -23,6 +23,7 @@ The command writes the table into docs/interop.md between markers (``--report``)
 """
 from __future__ import annotations
 
+import functools
 import json
 import os
 import re
@@ -229,17 +230,23 @@ def _cell_ecos(spec):
             except Exception:
                 return float(sim.get_bool(identifier))
 
-    t = 0.0
-    for k in range(n):
-        t = sim.step(1)
-        if k == n - 1 or not (k % 1000):
-            end = {s: get(s) for s in STATE}
-            if any(v != v for v in end.values()):
-                break
+    # Ecos goes on stepping, and calls the run complete, after an FMU has failed a step: its variables
+    # then hold NaN. A step that does not advance the clock, or NaN in the state, ends the cell as a
+    # failure at that step (compared with where ours stops).
+    t, end = 0.0, {}
+    for _k in range(n):
+        before, t = t, float(sim.step(1))
+        end = {s: get(s) for s in STATE}
+        bad = [s for s, v in end.items() if v != v]
+        if bad or not t > before:
+            sim.terminate()
+            why = (f"NaN in {', '.join(bad)} after the step to t = {t:.9g} s" if bad
+                   else f"the clock did not advance past t = {before:.9g} s")
+            return {"status": "fails", "time": before, "error": f"ecos: {why} (Ecos reports the run as complete)"}
     # Ecos's getters read its own cache of the variables: a parameter it did not set reads 0.0 (seen
     # with no set applied), so without a set there is nothing to read back
     probes = None if spec["parameter_set"] is None else {name: get(name) for name, _v in spec["probes"].values()}
-    result = {"status": "completes", "time": float(t), "end": {s: get(s) for s in STATE}, "probes": probes}
+    result = {"status": "completes", "time": t, "end": end, "probes": probes}
     sim.terminate()
     return result
 
@@ -314,11 +321,21 @@ def _run_cell_here(spec) -> dict:
     return out
 
 
+@functools.lru_cache(maxsize=None)
+def _probes(ssp: str, _mtime_ns: int, set_name: str, default_set: str):
+    """cell_probes, once per SSP file and set (every importer's cell reads the same values)."""
+    return cell_probes(ssp, set_name, default_set)
+
+
 def run_cell(importer: str, ssp, set_name: str, default_set: str, stop: float = 20.0, h: float = 1e-3,
              cofmupy: str | None = None, timeout: float = 1200.0) -> dict:
     """One cell in a child process: {"status": "completes" | "fails" | "not run", "time", "end",
     "probes", "expected", "error", "wall_s"}. A child that dies (a segfault) is a failed cell."""
-    probes = cell_probes(ssp, set_name, default_set)
+    from datetime import datetime, timezone
+
+    started = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    load = os.getloadavg()[0]
+    probes = _probes(str(ssp), Path(ssp).stat().st_mtime_ns, set_name, default_set)
     spec = {"importer": importer, "ssp": str(ssp), "stop": stop, "h": h, "probes": probes,
             "parameter_set": None if set_name == default_set else set_name, "cofmupy_python": cofmupy,
             "timeout": timeout}
@@ -337,59 +354,148 @@ def run_cell(importer: str, ssp, set_name: str, default_set: str, stop: float = 
     else:
         out = json.loads(lines[-1])
     out["expected"] = dict(probes.values())
-    return out
+    out["run_at"] = started
+    out["load"] = load
+    return classify(out, stop, h)
+
+
+def classify(cell: dict, stop: float, h: float) -> dict:
+    """A cell that says it completes but ends before ``stop`` or with NaN in its end state is a
+    failure at the time it reached (some importers call such a run complete: Ecos)."""
+    if cell.get("status") != "completes":
+        return cell
+    nan = sorted(s for s, v in (cell.get("end") or {}).items() if v != v)
+    short = cell.get("time") is not None and cell["time"] < stop - 0.5 * h
+    if not (nan or short):
+        return cell
+    why = (f"NaN in {', '.join(nan)} at the end" if nan else "") + (" and " if nan and short else "") + \
+        (f"ended at t = {cell['time']:.9g} s, before {stop:g} s" if short else "")
+    return dict(cell, status="fails", error=f"{why}; the importer reported the run as complete")
 
 
 # -- comparing and rendering ---------------------------------------------------------------------
 def compare_cells(cell: dict, reference: dict, h: float) -> dict:
     """How ``cell`` relates to ``reference`` (``ftlm run`` with the matching coupling):
-    {"same_outcome": bool, "max_difference": float | None, "applied": bool | None}."""
+    {"same_outcome": bool, "same_step": bool | None, "max_difference": float | None,
+    "applied": bool | None}. Both failing is the same outcome; ``same_step`` says whether they
+    fail within one step of each other (each importer labels the failed step its own way)."""
     applied = None
     if cell.get("probes") is not None and cell.get("expected"):
         applied = all(name in cell["probes"] and cell["probes"][name] == value
                       for name, value in cell["expected"].items())
     same = cell["status"] == reference["status"]
+    same_step = None
     if same and cell["status"] == "fails":
-        # the same step: the failure times within one step (each importer labels it its own way)
-        same = (cell.get("time") is not None and reference.get("time") is not None
-                and abs(cell["time"] - reference["time"]) <= 1.5 * h)
+        same_step = (cell.get("time") is not None and reference.get("time") is not None
+                     and abs(cell["time"] - reference["time"]) <= 1.5 * h)
     diff = None
     if cell["status"] == reference["status"] == "completes":
         diff = max(abs(cell["end"][s] - reference["end"][s]) for s in STATE)
-    return {"same_outcome": same, "max_difference": diff, "applied": applied}
+    return {"same_outcome": same, "same_step": same_step, "max_difference": diff, "applied": applied}
 
 
-def _cell_text(cell, reference, h) -> str:
-    if cell["status"] == "not run":
+#: why an importer's end state is not ours bit for bit (read from its source; docs/interop.md)
+WHY = {
+    "fmpy": "fmpy adds its time up in floats (`time += step_size`): the times the Reference gets round "
+            "differently from our `t0 + k h`, and the loop amplifies the rounding",
+    "ecos": "Ecos passes the connections once after the FMUs' initialization (the controller's torque at t0 "
+            "reaches the plant's first step, one exchange ahead of our Jacobi) and adds its time up in floats",
+    "cofmupy": "CoFmuPy starts every input at 0 and adds its time up in floats (`current_time += step_size`)",
+    "libcosim": "not expected: libcosim steps as our Jacobi coupling with the same integer clock",
+}
+NOT_APPLIED = {
+    "cofmupy": "CoFmuPy sets every initialization value with fmi2SetReal, so the matrix hands it the Real values "
+               "only: the set's Integer and Boolean values stay at the FMUs' start values",
+    "ecos": "Ecos's getters read its own cache of the variables, which holds 0.0 for a parameter it did not set",
+}
+
+
+def outcome(cell: dict, reference: dict, h: float) -> str:
+    """One of: bit for bit, differs, fails as ours, fails as ours (another step), cannot run,
+    completes where ours fails, fails where ours completes, not run."""
+    if cell["status"] == "not run" or reference["status"] == "not run":
         return "not run"
     c = compare_cells(cell, reference, h)
     if cell["status"] == "fails" and (cell.get("time") or 0.0) < h and not (
             reference["status"] == "fails" and (reference.get("time") or 0.0) < h):
-        return "**cannot run** (1)"   # refused before its first step, where ours ran
-    if cell["status"] == "fails":
-        text = f"stops at {cell['time']:.4g} s" if cell.get("time") is not None else "stops"
-    elif c["max_difference"] == 0.0:
+        return "cannot run"   # refused before its first step, where ours ran
+    if c["same_outcome"]:
+        if cell["status"] == "fails":
+            return "fails as ours" if c["same_step"] else "fails as ours (another step)"
+        return "bit for bit" if c["max_difference"] == 0.0 else "differs"
+    return "completes where ours fails" if cell["status"] == "completes" else "fails where ours completes"
+
+
+def _cell_text(importer, cell, reference, h) -> str:
+    kind = outcome(cell, reference, h)
+    if kind == "not run":
+        return "not run"
+    if kind == "cannot run":
+        return "**cannot run** (1)"
+    c = compare_cells(cell, reference, h)
+    ours = f"stops at {reference['time']:.4g} s" if reference["status"] == "fails" else "completes"
+    if kind == "bit for bit":
         text = "= (bit for bit)"
-    elif c["max_difference"] is not None:
-        text = f"{c['max_difference']:.1e}"
+    elif kind == "differs":
+        text = f"{c['max_difference']:.1e} ({importer[0]})"
+    elif kind == "fails as ours":
+        text = f"stops at {cell['time']:.4g} s"
+    elif kind == "fails as ours (another step)":
+        at = f"{cell['time']:.4g} s" if cell.get("time") is not None else "(time unknown)"
+        text = f"stops at {at} (ours: {ours})"
     else:
-        text = "completes"
-    if not c["same_outcome"]:
-        text = f"**{text}** (ours: {'stops at %.4g s' % reference['time'] if reference['status'] == 'fails' else 'completes'})"
+        text = (f"**stops at {cell['time']:.4g} s** (ours: {ours})" if cell["status"] == "fails"
+                else f"**completes** (ours: {ours})")
     if c["applied"] is False:
         text += " **set not applied**"
     return text
 
 
-def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, notes: list[str]) -> str:
+def counts(results: dict, ssps, sets_by_ssp, importers, h: float) -> dict:
+    """{importer: {outcome: number of cells}} (the reference columns: completes / fails / not run)."""
+    out = {}
+    for importer in importers:
+        tally = out.setdefault(importer, {})
+        for ssp in ssps:
+            for set_name in sets_by_ssp[ssp]:
+                cell = results.get((ssp, set_name, importer))
+                reference = results.get((ssp, set_name, _reference_of(importer)))
+                if cell is None or reference is None:
+                    kind = "not run"
+                elif importer in ("ours", "ours-jacobi"):
+                    kind = "not run" if cell["status"] == "not run" else \
+                        "completes" if cell["status"] == "completes" else "stops"
+                else:
+                    kind = outcome(cell, reference, h)
+                    if kind != "not run" and compare_cells(cell, reference, h)["applied"] is False:
+                        kind += ", set not applied"
+                tally[kind] = tally.get(kind, 0) + 1
+    return out
+
+
+def _reference_of(importer):
+    return "ours" if COUPLING_OF[importer] == "gauss-seidel" else "ours-jacobi"
+
+
+def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, notes: list[str],
+           generated: str = "") -> str:
     """The Markdown of the matrix: one table per SSP, rows the sets, columns the importers."""
-    md = [BEGIN, "", f"Generated by `{command}` (20 s at {h * 1e3:g} ms per cell unless the command says "
-          "otherwise). Each cell: the end state against `ftlm run` with the importer's coupling "
+    md = [BEGIN, "", f"Generated by `{command}`{generated} (20 s at {h * 1e3:g} ms per cell unless the command "
+          "says otherwise). Each cell: the end state against `ftlm run` with the importer's coupling "
           "(`ours`: Gauss-Seidel; every other column against `ftlm run --coupling jacobi`): `=` bit for "
-          "bit, else the largest difference over the four angles and the torque [rad, N m]; where the run "
-          "stops, and bold where that differs from ours; **set not applied** where an Integer or a Real "
-          "value of the set read back from the FMUs is not the set's. `not run`: not in this run of the "
-          "command.", ""]
+          "bit, else the largest difference over the four angles and the torque [rad, N m] and, in "
+          "parentheses, the letter of the reason below; where the run stops (a run an importer calls "
+          "complete that ends early or with NaN counts as stopping), and bold where the outcome differs "
+          "from ours; **set not applied** where an Integer or a Real value of the set read back from the "
+          "FMUs is not the set's. `not run`: not in this run of the command.", ""]
+    tally = counts(results, ssps, sets_by_ssp, importers, h)
+    kinds = sorted({k for t in tally.values() for k in t})
+    md += ["Cells per outcome:", "", "| importer | " + " | ".join(kinds) + " | all |",
+           "|---|" + "---|" * (len(kinds) + 1)]
+    for importer in importers:
+        md.append(f"| {importer} | " + " | ".join(str(tally[importer].get(k, 0)) for k in kinds)
+                  + f" | {sum(tally[importer].values())} |")
+    md.append("")
     for ssp in ssps:
         md += [f"**{ssp}.ssp**", "", "| set | " + " | ".join(importers) + " |",
                "|---|" + "---|" * len(importers)]
@@ -397,8 +503,7 @@ def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, 
             row = []
             for importer in importers:
                 cell = results.get((ssp, set_name, importer))
-                reference = results.get((ssp, set_name, "ours" if COUPLING_OF[importer] == "gauss-seidel"
-                                         else "ours-jacobi"))
+                reference = results.get((ssp, set_name, _reference_of(importer)))
                 if cell is None or reference is None or reference["status"] == "not run":
                     row.append("not run")
                 elif importer in ("ours", "ours-jacobi"):
@@ -406,16 +511,17 @@ def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, 
                                + ("" if compare_cells(cell, cell, h)["applied"] is not False else
                                   " **set not applied**"))
                 else:
-                    row.append(_cell_text(cell, reference, h))
+                    row.append(_cell_text(importer, cell, reference, h))
             md.append(f"| {set_name} | " + " | ".join(row) + " |")
         md.append("")
+    md += _difference_notes(results, ssps, sets_by_ssp, importers, h)
     costs = {}
     for (ssp, _s, importer), cell in results.items():
         if cell.get("wall_s") is not None and cell["status"] != "not run":
             costs.setdefault((importer, "native" in ssp), []).append(cell["wall_s"])
     if costs:
-        md += ["Cost per cell (wall time of the child process, median; on the shared 2-core machine, "
-               "load average at the start: see the command's output):", "",
+        md += ["Cost per cell (wall time of the importer's run inside the cell's process, median; on the "
+               "shared 2-core machine at the load average given above):", "",
                "| importer | pythonfmu SSPs [s] | native SSPs [s] |", "|---|---|---|"]
         for importer in importers:
             def med(native):
@@ -427,17 +533,52 @@ def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, 
     return "\n".join(md) + "\n"
 
 
+def _difference_notes(results, ssps, sets_by_ssp, importers, h) -> list[str]:
+    """Why each cell that is not bit for bit differs: one reason per importer (its letter in the
+    tables), with how many cells and the range of the differences; a set not applied, why."""
+    lines = []
+    for importer in importers:
+        if importer in ("ours", "ours-jacobi"):
+            continue
+        diffs, not_applied, other_step = [], [], []
+        for ssp in ssps:
+            for set_name in sets_by_ssp[ssp]:
+                cell = results.get((ssp, set_name, importer))
+                reference = results.get((ssp, set_name, _reference_of(importer)))
+                if cell is None or reference is None:
+                    continue
+                kind = outcome(cell, reference, h)
+                c = compare_cells(cell, reference, h) if kind != "not run" else {}
+                if kind == "differs":
+                    diffs.append(c["max_difference"])
+                if kind == "fails as ours (another step)":
+                    other_step.append(f"{ssp} {set_name}")
+                if c.get("applied") is False:
+                    not_applied.append(f"{ssp} {set_name}")
+        if diffs:
+            lines.append(f"- ({importer[0]}) {importer}, {len(diffs)} cells differing by {min(diffs):.1e} to "
+                         f"{max(diffs):.1e}: {WHY.get(importer, 'no reason known')}.")
+        if other_step:
+            lines.append(f"- {importer} stops where ours stops but at another step in {len(other_step)} cells "
+                         f"({WHY.get(importer, 'no reason known')}; a failing loop diverges within a few "
+                         f"steps of the difference): {', '.join(other_step)}.")
+        if not_applied:
+            lines.append(f"- {importer}, set not applied in {len(not_applied)} cells: "
+                         f"{NOT_APPLIED.get(importer, 'no reason known')} ({', '.join(not_applied)}).")
+    return (["Why the cells that are not bit for bit differ:", ""] + lines + [""]) if lines else []
+
+
 def _failure_notes(results) -> list[str]:
     reasons = {}
     for (ssp, _s, importer), cell in sorted(results.items()):
         if cell["status"] == "fails" and importer not in ("ours", "ours-jacobi"):
             # one line per reason: without the temporary folders and the step's numbers
             why = re.sub(r"/tmp/\S*?/(binaries/)", r"<unpacked FMU>/\1", cell.get("error") or "")
-            why = re.sub(r"t = [0-9.]+ s", "t = ... s", why)[:220]
+            why = re.sub(r"t = [0-9.e+-]+ s", "t = ... s", why)[:220]
             reasons.setdefault((importer, why), []).append(ssp)
     notes = []
     for (importer, why), where in sorted(reasons.items()):
-        notes.append(f"- {importer} on {', '.join(sorted(set(where)))}: {why}")
+        notes.append(f"- {importer} on {', '.join(sorted(set(where)))} ({len(where)} cells): {why}")
     return (["(1) cannot run: the importer refused the package before its first step, where ours ran it. "
              "What the importers said where they stopped or could not run, once per reason:", ""] + notes) \
         if notes else []
@@ -461,19 +602,26 @@ def _load_cells(path: Path | None) -> dict:
 
 
 def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, cofmupy=None, log=print,
-               cells_file: Path | None = None) -> dict:
-    """Run the cells; return {(ssp, set, importer): cell}. ``sets``: None for every shipped set
-    (and the default binding), else a list of names (unknown names are an error). ``cells_file``:
-    a JSON-lines record of every cell, keyed by the SSP's content, the set, the importer, the span
-    and the step; a cell already there is not run again (a resumed or re-rendered matrix)."""
+               cells_file: Path | None = None, jobs: int = 1) -> dict:
+    """Run the cells; return {"results": {(ssp, set, importer): cell}, "sets": {ssp: [set names]}}.
+    ``sets``: None for every shipped set (and the default binding), else a list of names (unknown
+    names are an error). ``cells_file``: a JSON-lines record of every cell, keyed by the SSP's
+    content, the set, the importer, the span and the step; a cell already there is not run again
+    (a resumed or re-rendered matrix); a cell that was not run (its importer missing) is not
+    recorded. ``jobs``: cells run at once (each in its own process)."""
+    from concurrent.futures import ThreadPoolExecutor, as_completed
+
     from ftlm_io.atomic import write_text
     from ssp.package import SSPPackage
 
     from ..systems import DEFAULT_SET
 
+    if jobs < 1:
+        raise FtlmError(f"study interop: --jobs {jobs}: give 1 or more")
     done = _load_cells(cells_file)
     results = {}
     sets_by_ssp = {}
+    todo = []
     for ssp in ssps:
         path = build_dir / f"{ssp}.ssp"
         if not path.is_file():
@@ -491,18 +639,32 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
         for set_name in names:
             for importer in importers:
                 key = (ssp, digest, set_name, importer, stop, h)
-                cached = key in done
-                cell = done[key] if cached else run_cell(importer, path, set_name, DEFAULT_SET, stop, h, cofmupy)
-                results[(ssp, set_name, importer)] = cell
-                if cells_file is not None and not cached:
-                    done[key] = cell
-                    write_text(cells_file, "".join(json.dumps({"key": list(k), "cell": c}) + "\n"
-                                                   for k, c in done.items()), what="interop cells")
-                if cached:
-                    continue
-                log(f"{ssp} {set_name} {importer}: {cell['status']}"
-                    f"{'' if cell.get('time') is None else ' t = %.4g' % cell['time']} ({cell['wall_s']:.2f} s)"
-                    f"{'' if cell['status'] == 'completes' else ': ' + (cell.get('error') or '')[:160]}")
+                if key in done:
+                    results[(ssp, set_name, importer)] = classify(done[key], stop, h)
+                else:
+                    todo.append((key, path))
+
+    def record(key, cell):
+        if cells_file is not None and cell["status"] != "not run":
+            done[key] = cell
+            write_text(cells_file, "".join(json.dumps({"key": list(k), "cell": c}) + "\n"
+                                           for k, c in done.items()), what="interop cells")
+
+    def say(key, cell):
+        ssp, _d, set_name, importer = key[:4]
+        log(f"{ssp} {set_name} {importer}: {cell['status']}"
+            f"{'' if cell.get('time') is None else ' t = %.4g' % cell['time']} ({cell.get('wall_s', 0.0):.2f} s)"
+            f"{'' if cell['status'] == 'completes' else ': ' + (cell.get('error') or '')[:160]}")
+
+    with ThreadPoolExecutor(max_workers=jobs) as pool:   # the threads only wait for the cells' processes
+        futures = {pool.submit(run_cell, key[3], path, key[2], DEFAULT_SET, stop, h, cofmupy): key
+                   for key, path in todo}
+        for future in as_completed(futures):
+            key = futures[future]
+            cell = future.result()
+            results[(key[0], key[2], key[3])] = cell
+            record(key, cell)
+            say(key, cell)
     return {"results": results, "sets": sets_by_ssp}
 
 
@@ -538,6 +700,8 @@ def add_arguments(p) -> None:
                    help="the record of every cell run (a cell already there for the same SSP content is reused)")
     p.add_argument("--cofmupy-python", default=None, metavar="PYTHON",
                    help=f"the Python CoFmuPy is installed in (default: ${COFMUPY_ENV}, else .venv-cofmupy/bin/python)")
+    p.add_argument("--jobs", type=int, default=2, metavar="N",
+                   help="cells run at once, each in its own process (default 2: the machine's cores)")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -546,9 +710,13 @@ def run(args) -> int:
         if not args.quiet:
             print(f"ftlm study interop: {text}", flush=True)
 
-    say(f"load average at the start: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    from datetime import datetime, timezone
+
+    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
+    say(f"load average at the start: {load}")
+    t0 = time.perf_counter()
     out = run_matrix(args.build_dir, args.ssps, args.importers, args.sets, args.stop_time, 1e-3,
-                     args.cofmupy_python, log=say, cells_file=args.cells)
+                     args.cofmupy_python, log=say, cells_file=args.cells, jobs=args.jobs)
     command = "ftlm study interop"
     for flag, value, default in (("--importers", args.importers, list(IMPORTERS)), ("--ssps", args.ssps, list(SSPS)),
                                  ("--sets", args.sets, None)):
@@ -557,8 +725,15 @@ def run(args) -> int:
     if args.stop_time != 20.0:
         command += f" --stop-time {args.stop_time:g}"
     command += f" --report {args.report.as_posix()}"
+    stamps = sorted(c["run_at"] for c in out["results"].values() if c.get("run_at"))
+    loads = sorted(c["load"] for c in out["results"].values() if c.get("load") is not None)
+    now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+    generated = (f" on {now}" + (f", from cells run {stamps[0]} to {stamps[-1]} ({len(stamps)} cells, {args.jobs} at "
+                                 f"a time; 1-minute load average {loads[0]:.1f} to {loads[-1]:.1f} on the shared "
+                                 "2-core machine)" if stamps and loads else "")
+                 + f"; this invocation took {time.perf_counter() - t0:.0f} s")
     text = render(out["results"], args.ssps, out["sets"], args.importers, 1e-3, command,
-                  _failure_notes(out["results"]))
+                  _failure_notes(out["results"]), generated=generated)
     write_report(args.report, text)
     say(f"wrote {args.report}")
     return 0
