@@ -63,15 +63,32 @@ def known_refusal(ssp, importer) -> str | None:
     return None
 
 
+FLOAT_CLOCK = ("fmpy", "ecos", "cofmupy")
+
+
+def float_clock_peer(ssp, importer, set_name):
+    """A cell with the same float clock: fmpy for Ecos and Ecos for fmpy on an FMI 2.0 SSP, Ecos on
+    the FMI 2.0 twin for an FMI 3.0 SSP (fmpy runs no FMI 3.0), Ecos for CoFmuPy."""
+    if "fmi3" in ssp:
+        return ssp.removesuffix("_fmi3"), set_name, "ecos"
+    return ssp, set_name, {"fmpy": "ecos", "ecos": "fmpy", "cofmupy": "ecos"}[importer]
+
+
 def check_cell(product, ssp, set_name, importer, c, jacobi):
     refusal = known_refusal(ssp, importer)
     kind = im.outcome(c, jacobi, H)
     if refusal is not None:
         assert kind == "cannot run" and refusal in c["error"], (importer, kind, c.get("error"))
         return
-    # every cell that fails fails where ours (the same coupling) fails, and only there
-    assert kind in ("bit for bit", "differs", "fails as ours", "fails as ours (another step)"), \
-        (importer, kind, c.get("error"), jacobi.get("error"))
+    if kind in ("fails as ours (another step)", "fails where ours completes", "completes where ours fails"):
+        # only the importers with a float clock (time += h), where the law stops at its barrier: the
+        # sampling instants fall otherwise. The other float-clock importer (or the FMI 2.0 twin's
+        # cell) stops at the same step: the clock, not the importer, decides.
+        assert importer in FLOAT_CLOCK, (importer, kind, c.get("error"), jacobi.get("error"))
+        peer = cell(product, *float_clock_peer(ssp, importer, set_name))
+        assert peer["status"] == c["status"] and peer["time"] == c["time"], (c, peer)
+    else:   # every other cell that fails fails where ours (the same coupling) fails
+        assert kind in ("bit for bit", "differs", "fails as ours"), (importer, kind, c.get("error"), jacobi.get("error"))
     applied = im.compare_cells(c, jacobi, H)["applied"]
     if importer == "libcosim":   # ftlm run --coupling jacobi bit for bit, the same step refused
         assert kind in ("bit for bit", "fails as ours"), (kind, c, jacobi)

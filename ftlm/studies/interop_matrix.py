@@ -602,13 +602,14 @@ def _load_cells(path: Path | None) -> dict:
 
 
 def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, cofmupy=None, log=print,
-               cells_file: Path | None = None, jobs: int = 1) -> dict:
+               cells_file: Path | None = None, jobs: int = 1, record_only: bool = False) -> dict:
     """Run the cells; return {"results": {(ssp, set, importer): cell}, "sets": {ssp: [set names]}}.
     ``sets``: None for every shipped set (and the default binding), else a list of names (unknown
     names are an error). ``cells_file``: a JSON-lines record of every cell, keyed by the SSP's
     content, the set, the importer, the span and the step; a cell already there is not run again
     (a resumed or re-rendered matrix); a cell that was not run (its importer missing) is not
-    recorded. ``jobs``: cells run at once (each in its own process)."""
+    recorded. ``jobs``: cells run at once (each in its own process). ``record_only``: run nothing,
+    a cell missing from the record is "not run" (the report of an interrupted run)."""
     from concurrent.futures import ThreadPoolExecutor, as_completed
 
     from ftlm_io.atomic import write_text
@@ -641,6 +642,8 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
                 key = (ssp, digest, set_name, importer, stop, h)
                 if key in done:
                     results[(ssp, set_name, importer)] = classify(done[key], stop, h)
+                elif record_only:
+                    results[(ssp, set_name, importer)] = {"status": "not run", "error": "not in the record"}
                 else:
                     todo.append((key, path))
 
@@ -661,7 +664,7 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
                    for key, path in todo}
         for future in as_completed(futures):
             key = futures[future]
-            cell = future.result()
+            cell = dict(future.result(), jobs=jobs)
             results[(key[0], key[2], key[3])] = cell
             record(key, cell)
             say(key, cell)
@@ -702,6 +705,9 @@ def add_arguments(p) -> None:
                    help=f"the Python CoFmuPy is installed in (default: ${COFMUPY_ENV}, else .venv-cofmupy/bin/python)")
     p.add_argument("--jobs", type=int, default=2, metavar="N",
                    help="cells run at once, each in its own process (default 2: the machine's cores)")
+    p.add_argument("--record-only", action="store_true",
+                   help="run no cell: write the report from the record (--cells), a cell missing from it shown as "
+                        "not run")
     p.add_argument("--quiet", action="store_true")
 
 
@@ -716,7 +722,8 @@ def run(args) -> int:
     say(f"load average at the start: {load}")
     t0 = time.perf_counter()
     out = run_matrix(args.build_dir, args.ssps, args.importers, args.sets, args.stop_time, 1e-3,
-                     args.cofmupy_python, log=say, cells_file=args.cells, jobs=args.jobs)
+                     args.cofmupy_python, log=say, cells_file=args.cells, jobs=args.jobs,
+                     record_only=args.record_only)
     command = "ftlm study interop"
     for flag, value, default in (("--importers", args.importers, list(IMPORTERS)), ("--ssps", args.ssps, list(SSPS)),
                                  ("--sets", args.sets, None)):
@@ -724,14 +731,19 @@ def run(args) -> int:
             command += f" {flag} {' '.join(value)}"
     if args.stop_time != 20.0:
         command += f" --stop-time {args.stop_time:g}"
+    if args.record_only:
+        command += " --record-only"
     command += f" --report {args.report.as_posix()}"
+    at_once = sorted({c["jobs"] for c in out["results"].values() if c.get("jobs")})
     stamps = sorted(c["run_at"] for c in out["results"].values() if c.get("run_at"))
     loads = sorted(c["load"] for c in out["results"].values() if c.get("load") is not None)
     now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
-    generated = (f" on {now}" + (f", from cells run {stamps[0]} to {stamps[-1]} ({len(stamps)} cells, {args.jobs} at "
-                                 f"a time; 1-minute load average {loads[0]:.1f} to {loads[-1]:.1f} on the shared "
-                                 "2-core machine)" if stamps and loads else "")
-                 + f"; this invocation took {time.perf_counter() - t0:.0f} s")
+    ran = [c for c in out["results"].values() if c["status"] != "not run"]
+    busy = sum(c.get("wall_s") or 0.0 for c in ran)
+    generated = (f" on {now}" + (f", from cells run between {stamps[0]} and {stamps[-1]}, {' or '.join(map(str, at_once)) or '?'} at a time, at a "
+                                 f"1-minute load average of {loads[0]:.1f} to {loads[-1]:.1f} on the shared 2-core "
+                                 "machine" if stamps and loads else "")
+                 + f"; the {len(ran)} cells run took {busy / 60:.0f} min of importer time in all")
     text = render(out["results"], args.ssps, out["sets"], args.importers, 1e-3, command,
                   _failure_notes(out["results"]), generated=generated)
     write_report(args.report, text)
