@@ -740,9 +740,11 @@ def run(args) -> int:
     now = datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
     ran = [c for c in out["results"].values() if c["status"] != "not run"]
     busy = sum(c.get("wall_s") or 0.0 for c in ran)
-    generated = (f" on {now}" + (f", from cells run between {stamps[0]} and {stamps[-1]}, {' or '.join(map(str, at_once)) or '?'} at a time, at a "
+    generated = (f" on {now}" + (f", from cells run between {stamps[0]} and {stamps[-1]}{', ' + ' or '.join(map(str, at_once)) + ' at a time' if at_once else ''}, at a "
                                  f"1-minute load average of {loads[0]:.1f} to {loads[-1]:.1f} on the shared 2-core "
                                  "machine" if stamps and loads else "")
+                 + (f" ({len(ran) - len(stamps)} cells recorded without their time, by an earlier version of the "
+                    "command)" if stamps and len(stamps) < len(ran) else "")
                  + f"; the {len(ran)} cells run took {busy / 60:.0f} min of importer time in all")
     text = render(out["results"], args.ssps, out["sets"], args.importers, 1e-3, command,
                   _failure_notes(out["results"]), generated=generated)
