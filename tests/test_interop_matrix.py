@@ -47,7 +47,8 @@ def cell(product, ssp, set_name, importer):
     """One cell, run once per test process (a row's references are shared by its importers)."""
     key = (ssp, set_name, importer)
     if key not in _CELLS:
-        _CELLS[key] = im.run_cell(importer, product[ssp], set_name, DEFAULT_SET, STOP, H)
+        _CELLS[key] = im.with_withheld(im.run_cell(importer, product[ssp], set_name, DEFAULT_SET, STOP, H),
+                                       importer, product[ssp], set_name, DEFAULT_SET)
     return _CELLS[key]
 
 
@@ -80,6 +81,12 @@ def check_cell(product, ssp, set_name, importer, c, jacobi):
     if refusal is not None:
         assert kind == "cannot run" and refusal in c["error"], (importer, kind, c.get("error"))
         return
+    if importer == "cofmupy" and set_name != DEFAULT_SET and values_only_reals_lose(product[ssp], set_name):
+        # Reals only: the set's Integer or Boolean values stay at the start values, so CoFmuPy runs
+        # another loop (its outcome is that loop's), and the matrix says the set is not applied
+        assert c["status"] in ("completes", "fails"), c
+        assert c["withheld"] and im.compare_cells(c, jacobi, H)["applied"] is False, c
+        return
     if kind in ("fails as ours (another step)", "fails where ours completes", "completes where ours fails"):
         # only the importers with a float clock (time += h), where the law stops at its barrier: the
         # sampling instants fall otherwise. The other float-clock importer (or the FMI 2.0 twin's
@@ -89,28 +96,27 @@ def check_cell(product, ssp, set_name, importer, c, jacobi):
         assert peer["status"] == c["status"] and peer["time"] == c["time"], (c, peer)
     else:   # every other cell that fails fails where ours (the same coupling) fails
         assert kind in ("bit for bit", "differs", "fails as ours"), (importer, kind, c.get("error"), jacobi.get("error"))
-    applied = im.compare_cells(c, jacobi, H)["applied"]
     if importer == "libcosim":   # ftlm run --coupling jacobi bit for bit, the same step refused
         assert kind in ("bit for bit", "fails as ours"), (kind, c, jacobi)
-        assert applied is True
-    elif importer == "ecos" and set_name == DEFAULT_SET:
+    if c["status"] != "completes":
+        return   # a stopped run reads nothing back
+    assert c["time"] == pytest.approx(STOP, abs=H / 2)
+    assert all(math.isfinite(v) for v in c["end"].values())
+    applied = im.compare_cells(c, jacobi, H)["applied"]
+    if importer == "ecos" and set_name == DEFAULT_SET:
         assert applied is None   # Ecos reads a parameter it did not set as 0: nothing to read back
-    elif importer == "cofmupy" and set_name != DEFAULT_SET:
-        # Reals only: the set applies exactly when it changes no Integer or Boolean value
-        assert applied is (not values_only_reals_lose(product[ssp], set_name)), (c["probes"], c["expected"])
     else:
         assert applied is True, (importer, c["probes"], c["expected"])
-    if c["status"] == "completes":
-        assert c["time"] == pytest.approx(STOP, abs=H / 2)
-        assert all(math.isfinite(v) for v in c["end"].values())
 
 
 def check_row(product, ssp, set_name):
     ours = cell(product, ssp, set_name, "ours")
     jacobi = cell(product, ssp, set_name, "ours-jacobi")
+    assert ours["status"] == "completes", ours.get("error")   # every shipped set completes in ours
     for reference in (ours, jacobi):
         assert reference["status"] in ("completes", "fails"), reference
-        assert im.compare_cells(reference, reference, H)["applied"] is True, reference
+        if reference["status"] == "completes":
+            assert im.compare_cells(reference, reference, H)["applied"] is True, reference
     expected = jacobi["expected"]
     if set_name != DEFAULT_SET:   # the probes are an Integer and a Real value that the set changes
         assert any(isinstance(v, int) for v in expected.values()) and any(isinstance(v, float)

@@ -327,6 +327,18 @@ def _probes(ssp: str, _mtime_ns: int, set_name: str, default_set: str):
     return cell_probes(ssp, set_name, default_set)
 
 
+def with_withheld(cell: dict, importer: str, ssp, set_name: str, default_set: str) -> dict:
+    """``cell`` with "withheld": the set's values its importer was not given (CoFmuPy: the Integer
+    and Boolean ones that differ from the start values, as it sets Reals only), so that a set not
+    applied shows even where the probes are among the values it got."""
+    if importer != "cofmupy" or set_name == default_set or cell.get("status") == "not run":
+        return cell
+    from ..interop import values_only_reals_lose
+
+    lost = [name for name, _value, _start in values_only_reals_lose(ssp, set_name)]
+    return dict(cell, withheld=lost) if lost else cell
+
+
 def run_cell(importer: str, ssp, set_name: str, default_set: str, stop: float = 20.0, h: float = 1e-3,
              cofmupy: str | None = None, timeout: float = 1200.0) -> dict:
     """One cell in a child process: {"status": "completes" | "fails" | "not run", "time", "end",
@@ -383,6 +395,8 @@ def compare_cells(cell: dict, reference: dict, h: float) -> dict:
     if cell.get("probes") is not None and cell.get("expected"):
         applied = all(name in cell["probes"] and cell["probes"][name] == value
                       for name, value in cell["expected"].items())
+    if cell.get("withheld"):   # values of the set its importer cannot be given (with_withheld)
+        applied = False
     same = cell["status"] == reference["status"]
     same_step = None
     if same and cell["status"] == "fails":
@@ -405,7 +419,8 @@ WHY = {
 }
 NOT_APPLIED = {
     "cofmupy": "CoFmuPy sets every initialization value with fmi2SetReal, so the matrix hands it the Real values "
-               "only: the set's Integer and Boolean values stay at the FMUs' start values",
+               "only: the set's Integer and Boolean values that differ from the FMUs' start values stay at the start "
+               "values (`ftlm ssp select` names them)",
     "ecos": "Ecos's getters read its own cache of the variables, which holds 0.0 for a parameter it did not set",
 }
 
@@ -641,7 +656,8 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
             for importer in importers:
                 key = (ssp, digest, set_name, importer, stop, h)
                 if key in done:
-                    results[(ssp, set_name, importer)] = classify(done[key], stop, h)
+                    results[(ssp, set_name, importer)] = with_withheld(classify(done[key], stop, h), importer,
+                                                                       path, set_name, DEFAULT_SET)
                 elif record_only:
                     results[(ssp, set_name, importer)] = {"status": "not run", "error": "not in the record"}
                 else:
@@ -660,13 +676,13 @@ def run_matrix(build_dir: Path, ssps, importers, sets=None, stop=20.0, h=1e-3, c
             f"{'' if cell['status'] == 'completes' else ': ' + (cell.get('error') or '')[:160]}")
 
     with ThreadPoolExecutor(max_workers=jobs) as pool:   # the threads only wait for the cells' processes
-        futures = {pool.submit(run_cell, key[3], path, key[2], DEFAULT_SET, stop, h, cofmupy): key
+        futures = {pool.submit(run_cell, key[3], path, key[2], DEFAULT_SET, stop, h, cofmupy): (key, path)
                    for key, path in todo}
         for future in as_completed(futures):
-            key = futures[future]
+            key, path = futures[future]
             cell = dict(future.result(), jobs=jobs)
-            results[(key[0], key[2], key[3])] = cell
             record(key, cell)
+            results[(key[0], key[2], key[3])] = with_withheld(cell, key[3], path, key[2], DEFAULT_SET)
             say(key, cell)
     return {"results": results, "sets": sets_by_ssp}
 
