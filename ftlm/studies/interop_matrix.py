@@ -331,7 +331,7 @@ def with_withheld(cell: dict, importer: str, ssp, set_name: str, default_set: st
     """``cell`` with "withheld": the set's values its importer was not given (CoFmuPy: the Integer
     and Boolean ones that differ from the start values, as it sets Reals only), so that a set not
     applied shows even where the probes are among the values it got."""
-    if importer != "cofmupy" or set_name == default_set or cell.get("status") == "not run":
+    if importer != "cofmupy" or set_name == default_set or cell.get("status") != "completes":
         return cell
     from ..interop import values_only_reals_lose
 
@@ -423,6 +423,18 @@ NOT_APPLIED = {
                "values (`ftlm ssp select` names them)",
     "ecos": "Ecos's getters read its own cache of the variables, which holds 0.0 for a parameter it did not set",
 }
+
+
+#: the importers that add their time up in floats (time += h)
+FLOAT_CLOCK = ("fmpy", "ecos", "cofmupy")
+
+
+def float_clock_peer(ssp: str, importer: str, set_name: str) -> tuple[str, str, str]:
+    """(ssp, set, importer) of a cell with the same float clock: Ecos for fmpy and CoFmuPy, fmpy for
+    Ecos, on the same SSP; for an FMI 3.0 SSP (fmpy runs none) Ecos on its FMI 2.0 twin."""
+    if "fmi3" in ssp:
+        return ssp.removesuffix("_fmi3"), set_name, "ecos"
+    return ssp, set_name, {"fmpy": "ecos", "ecos": "fmpy", "cofmupy": "ecos"}[importer]
 
 
 def outcome(cell: dict, reference: dict, h: float) -> str:
@@ -566,17 +578,27 @@ def _difference_notes(results, ssps, sets_by_ssp, importers, h) -> list[str]:
                 c = compare_cells(cell, reference, h) if kind != "not run" else {}
                 if kind == "differs":
                     diffs.append(c["max_difference"])
-                if kind == "fails as ours (another step)":
-                    other_step.append(f"{ssp} {set_name}")
+                if kind in ("fails as ours (another step)", "fails where ours completes", "completes where ours fails"):
+                    peer = results.get(float_clock_peer(ssp, importer, set_name)) if importer in FLOAT_CLOCK else None
+                    same = (peer is not None and peer["status"] == cell["status"]
+                            and peer.get("time") == cell.get("time"))
+                    at = f"{cell['time']:.4g} s" if cell["status"] == "fails" else "completes"
+                    ours = f"{reference['time']:.4g} s" if reference["status"] == "fails" else "completes"
+                    other_step.append(f"{ssp} {set_name} ({at}; ours {ours}"
+                                      + ("; the float-clock peer the same" if same else "") + ")")
                 if c.get("applied") is False:
                     not_applied.append(f"{ssp} {set_name}")
         if diffs:
             lines.append(f"- ({importer[0]}) {importer}, {len(diffs)} cells differing by {min(diffs):.1e} to "
                          f"{max(diffs):.1e}: {WHY.get(importer, 'no reason known')}.")
         if other_step:
-            lines.append(f"- {importer} stops where ours stops but at another step in {len(other_step)} cells "
-                         f"({WHY.get(importer, 'no reason known')}; a failing loop diverges within a few "
-                         f"steps of the difference): {', '.join(other_step)}.")
+            peer = "" if importer not in FLOAT_CLOCK else (
+                " The float-clock peer of a cell is Ecos's cell for fmpy and CoFmuPy, fmpy's for Ecos, Ecos's "
+                "on the FMI 2.0 twin for an FMI 3.0 SSP: where it stops at the very same step, the clock, "
+                "not the importer, moved the stop.")
+            lines.append(f"- {importer} stops at another step than ours, or where ours completes, in "
+                         f"{len(other_step)} cells, all on sets where the law as written reaches its barrier "
+                         f"({WHY.get(importer, 'no reason known')}): {', '.join(other_step)}.{peer}")
         if not_applied:
             lines.append(f"- {importer}, set not applied in {len(not_applied)} cells: "
                          f"{NOT_APPLIED.get(importer, 'no reason known')} ({', '.join(not_applied)}).")
