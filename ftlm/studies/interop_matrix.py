@@ -541,7 +541,7 @@ def render(results: dict, ssps, sets_by_ssp, importers, h: float, command: str, 
                     row.append(_cell_text(importer, cell, reference, h))
             md.append(f"| {set_name} | " + " | ".join(row) + " |")
         md.append("")
-    md += _difference_notes(results, ssps, sets_by_ssp, importers, h)
+    md += _difference_notes(results, ssps, sets_by_ssp, importers, h) + _twin_notes(results)
     costs = {}
     for (ssp, _s, importer), cell in results.items():
         if cell.get("wall_s") is not None and cell["status"] != "not run":
@@ -603,6 +603,30 @@ def _difference_notes(results, ssps, sets_by_ssp, importers, h) -> list[str]:
             lines.append(f"- {importer}, set not applied in {len(not_applied)} cells: "
                          f"{NOT_APPLIED.get(importer, 'no reason known')} ({', '.join(not_applied)}).")
     return (["Why the cells that are not bit for bit differ:", ""] + lines + [""]) if lines else []
+
+
+def native_twin(ssp: str) -> str:
+    """The all-native SSP of a pythonfmu one: FTLM -> FTLM_native, FTLM_PSF_fmi3 -> FTLM_PSF_native_fmi3."""
+    base, fmi3 = (ssp.removesuffix("_fmi3"), "_fmi3") if ssp.endswith("_fmi3") else (ssp, "")
+    return f"{base}_native{fmi3}"
+
+
+def _twin_notes(results) -> list[str]:
+    """How many pythonfmu cells equal their native twin's cell bit for bit (outcome, time, end state)."""
+    same, differ = 0, []
+    for (ssp, set_name, importer), cell in sorted(results.items()):
+        twin = results.get((native_twin(ssp), set_name, importer)) if "native" not in ssp else None
+        if twin is None or "not run" in (cell["status"], twin["status"]):
+            continue
+        if (cell["status"], cell.get("time"), cell.get("end")) == (twin["status"], twin.get("time"), twin.get("end")):
+            same += 1
+        else:
+            differ.append(f"{ssp} {set_name} {importer} ({cell['status']}; the twin {twin['status']})")
+    if not same and not differ:
+        return []
+    return [f"The pythonfmu SSPs against their all-native twins: {same} of {same + len(differ)} cells run in both "
+            "give the twin's outcome, stop time and end state bit for bit"
+            + (f"; not: {', '.join(differ)}" if differ else "") + ".", ""]
 
 
 def _failure_notes(results) -> list[str]:
