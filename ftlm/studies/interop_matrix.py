@@ -19,7 +19,13 @@ How each importer selects a set, as a user of it would:
   connections, the set's values as ``initialization``), in a Python of its own (its pins
   conflict with ours: docs/interop.md, "The interop matrix").
 
-The command writes the table into docs/interop.md between markers (``--report``).
+A run an importer calls complete that ends before the stop time or with NaN in its state is a
+stop (``classify``: Ecos steps on after an FMU has failed a step). The cells run ``--jobs`` at a
+time (threads that wait for the cells' processes); every cell is recorded (``--cells``), so an
+interrupted or repeated run reuses what it has and ``--record-only`` writes the report from the
+record alone. The command writes the tables into docs/interop.md between markers (``--report``),
+with when and how they were made, the cells per outcome, and why each cell that is not bit for
+bit differs.
 """
 from __future__ import annotations
 
@@ -35,8 +41,9 @@ from pathlib import Path
 
 from ftlm_io.errors import FtlmError
 
-__all__ = ["IMPORTERS", "SSPS", "COUPLING_OF", "run_cell", "cell_probes", "compare_cells", "render",
-           "run_matrix", "add_arguments", "run", "cofmupy_python", "ecos_library_path"]
+__all__ = ["IMPORTERS", "SSPS", "COUPLING_OF", "FLOAT_CLOCK", "run_cell", "cell_probes", "classify", "with_withheld",
+           "compare_cells", "outcome", "counts", "float_clock_peer", "native_twin", "render", "run_matrix",
+           "write_report", "add_arguments", "run", "cofmupy_python", "ecos_library_path"]
 
 IMPORTERS = ("ours", "ours-jacobi", "libcosim", "fmpy", "ecos", "cofmupy")
 #: the ``ftlm run`` coupling each importer's cells are compared with
