@@ -3,29 +3,23 @@ import tempfile
 
 import pytest
 
-from fmu_src.build import build_fmu
-
-
-@pytest.fixture(scope="session")
-def built_fmu(tmp_path_factory):
-    """``built_fmu(model)`` -> path of that FMU, built on first use."""
-    out_dir = tmp_path_factory.mktemp("fmus")
-    cache = {}
-
-    def get(model):
-        if model not in cache:
-            cache[model] = build_fmu(model, out_dir)
-        return cache[model]
-
-    return get
+from session_cache import shared_paths
 
 
 @pytest.fixture(scope="session")
 def built_products(tmp_path_factory):
-    """Everything ``ftlm build`` writes (FMUs and SSPs), built once: name -> path."""
+    """Everything ``ftlm build`` writes (FMUs and SSPs), built once per session for every xdist
+    worker: name -> path. Tests only read it."""
     from ftlm.build import build_all
 
-    return build_all(tmp_path_factory.mktemp("build"))
+    return shared_paths(tmp_path_factory, "build", build_all)
+
+
+@pytest.fixture(scope="session")
+def built_fmu(built_products):
+    """``built_fmu(model)`` -> path of that FMI 2.0 pythonfmu FMU (``build_fmu(model, ...)``, the
+    one ``ftlm build`` writes)."""
+    return built_products.__getitem__
 
 
 @pytest.fixture(scope="session")

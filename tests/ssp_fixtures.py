@@ -14,6 +14,8 @@ from pathlib import Path
 import pytest
 from lxml import etree
 
+from session_cache import shared_paths
+
 # pythonfmu 0.7.0 writes into freed memory at process exit; whether the process then aborts
 # ("corrupted double-linked list") depends on the heap's layout (fmu_src/pythonfmu_exit_guard.py).
 # Our FMUs ship the guard; these test FMUs do too, so that a test's verdict does not depend
@@ -117,12 +119,13 @@ def patch_model_description(fmu: Path, dependencies: dict[str, str], units: dict
     tmp.replace(fmu)
 
 
-@pytest.fixture(scope="session")
-def test_fmus(tmp_path_factory) -> dict[str, Path]:
+def build_test_fmus(folder: Path) -> dict[str, Path]:
+    """Build the SOURCES FMUs into ``folder`` (with units and dependencies declared): name -> path."""
     from pythonfmu.builder import FmuBuilder
 
-    src = tmp_path_factory.mktemp("fmu_src")
-    out = tmp_path_factory.mktemp("fmus")
+    src, out = folder / "fmu_src", folder / "fmus"
+    src.mkdir()
+    out.mkdir()
     fmus = {}
     for name, code in SOURCES.items():
         script = src / f"{name}.py"
@@ -132,6 +135,12 @@ def test_fmus(tmp_path_factory) -> dict[str, Path]:
         patch_model_description(path, deps, units)
         fmus[name] = path
     return fmus
+
+
+@pytest.fixture(scope="session")
+def test_fmus(tmp_path_factory) -> dict[str, Path]:
+    """The SOURCES FMUs, built once per session for every xdist worker (tests only read them)."""
+    return shared_paths(tmp_path_factory, "test_fmus", build_test_fmus)
 
 
 NSDECL = ('xmlns:ssd="http://ssp-standard.org/SSP1/SystemStructureDescription" '

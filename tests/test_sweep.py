@@ -18,12 +18,9 @@ from ftlm_batch.spec import expand_runs, load_spec, parse_spec, validate_names
 
 
 @pytest.fixture(scope="module")
-def build(tmp_path_factory):
-    from ftlm.build import build_all
-
-    out = tmp_path_factory.mktemp("sweep_build")
-    build_all(out)
-    return out
+def build(built_products):
+    """The folder ``ftlm build`` wrote (the session's build: the sweeps only read it)."""
+    return built_products["FTLM"].parent
 
 
 def _spec(tmp_path, build, body, name="spec.toml", ssp=None):

@@ -31,14 +31,12 @@ def test_more_workers_than_cores_gives_the_cores_and_one_line(monkeypatch, capsy
         assert err == ""
 
 
-def test_sweep_with_more_workers_than_cores_starts_the_cores(tmp_path, monkeypatch, capsys):
-    from ftlm.build import build_all
+def test_sweep_with_more_workers_than_cores_starts_the_cores(tmp_path, monkeypatch, capsys, built_products):
     from ftlm_batch import sweep
     from ftlm_batch.spec import load_spec
 
-    build_all(tmp_path / "build")
     spec_file = tmp_path / "spec.toml"
-    spec_file.write_text(f'ssp = "{(tmp_path / "build" / "FTLM.ssp").as_posix()}"\n'
+    spec_file.write_text(f'ssp = "{built_products["FTLM"].as_posix()}"\n'
                          'parameter_set = "paper-simulation"\nstop_time = 0.05\nstep_size = 0.001\n'
                          '[grid]\n"plant.theta1_0" = [0.0, 0.1]\n'
                          f'[output]\npath = "{(tmp_path / "out").as_posix()}"\n')
