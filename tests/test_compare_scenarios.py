@@ -15,22 +15,21 @@ from ftlm_analysis.claims import PAPER_CLAIMS
 from ftlm.parameter_sets import PARAMETER_SETS
 from ftlm_analysis.metrics import WINDOWS_S
 from ftlm_controller.reference import ReferenceParams
+from session_cache import shared
 
 
 @pytest.fixture(scope="session")
 def compared(built_products, tmp_path_factory):
+    """``compared(scenario)`` -> the metrics.json of ``ftlm compare --scenario scenario``, run once
+    per session for every xdist worker."""
     build_dir = built_products["FTLM"].parent
-    cache = {}
 
-    def get(scenario):
-        if scenario not in cache:
-            out = tmp_path_factory.mktemp(scenario)
-            assert main(["compare", "--scenario", scenario, "--build-dir", str(build_dir),
-                         "--output-dir", str(out), "--quiet"]) == 0
-            cache[scenario] = json.loads((out / "metrics.json").read_text())
-        return cache[scenario]
+    def run(scenario, out):
+        assert main(["compare", "--scenario", scenario, "--build-dir", str(build_dir),
+                     "--output-dir", str(out), "--quiet"]) == 0
+        return json.loads((out / "metrics.json").read_text())
 
-    return get
+    return lambda scenario: shared(tmp_path_factory, f"compare-{scenario}", lambda out: run(scenario, out))
 
 
 def _verdicts(comparison):

@@ -5,6 +5,7 @@ discard, FMU state, and the closed loop through the master: the same CSV as the 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,6 +18,7 @@ from ftlm_controller import PSFController, PSFGains
 from ftlm_controller.gains import FixedTimeGains
 from ftlm_controller.sampled import SampledData
 from ftlm_controller.variants import make_fixed_time
+from session_cache import shared
 from test_interop_support import product  # noqa: F401
 
 MEASUREMENTS = ["theta1", "theta2", "dtheta1", "dtheta2", "alpha1", "alpha2", "dalpha1", "dalpha2"]
@@ -71,31 +73,34 @@ CLOSED_LOOP_SETS = {"fixed_time": ("paper-simulation", "paper-experiment", "tune
 
 @pytest.fixture(scope="module")
 def closed_loops(product, tmp_path_factory):
-    """(kind, set) -> (Python CSV, native CSV) of ``ftlm run`` over 20 s, run on first use."""
+    """(kind, set) -> (Python CSV, native CSV) of ``ftlm run`` over 20 s, run on first use, once per
+    session for every xdist worker."""
     from ftlm_cosim.master import Simulation
     from ssp.replace import replace_component
 
     tmp = tmp_path_factory.mktemp("native-controllers")
     ssps = {"fixed_time": product["FTLM"], "psf": product["FTLM_PSF"]}
-    sims, cache = {}, {}
+    sims = {}
+
+    def make(kind, parameter_set, folder):
+        for which in ("python", "native"):
+            if (kind, which) not in sims:
+                ssp = ssps[kind]
+                if which == "native":
+                    ssp = replace_component(ssp, "controller", product[PAIRS[kind][1]], {},
+                                            tmp / f"{kind}_native.ssp")
+                sims[kind, which] = Simulation(ssp)
+        paths = []
+        for which in ("python", "native"):
+            out = folder / f"{kind}_{parameter_set}_{which}.csv"
+            sims[kind, which].run(stop_time=STOP_TIME, step_size=H, parameter_set=parameter_set, output=out)
+            paths.append(str(out))
+        return paths
 
     def run(kind, parameter_set):
-        key = (kind, parameter_set)
-        if key not in cache:
-            for which in ("python", "native"):
-                if (kind, which) not in sims:
-                    ssp = ssps[kind]
-                    if which == "native":
-                        ssp = replace_component(ssp, "controller", product[PAIRS[kind][1]], {},
-                                                tmp / f"{kind}_native.ssp")
-                    sims[kind, which] = Simulation(ssp)
-            paths = []
-            for which in ("python", "native"):
-                out = tmp / f"{kind}_{parameter_set}_{which}.csv"
-                sims[kind, which].run(stop_time=STOP_TIME, step_size=H, parameter_set=parameter_set, output=out)
-                paths.append(out)
-            cache[key] = tuple(paths)
-        return cache[key]
+        paths = shared(tmp_path_factory, f"native-controllers-{kind}-{parameter_set}",
+                       lambda folder: make(kind, parameter_set, folder))
+        return tuple(Path(p) for p in paths)
 
     yield run
     for sim in sims.values():

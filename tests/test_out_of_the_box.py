@@ -28,6 +28,7 @@ import pytest
 
 from ftlm.studies import interop_matrix as im
 from ftlm.systems import DEFAULT_SET
+from session_cache import shared
 from test_interop_support import product  # noqa: F401
 
 STOP = 20.0
@@ -87,15 +88,25 @@ PLAN = {("FTLM", 1e-3): ("ours", "ours-jacobi", "fmpy", "libcosim"),
 
 
 @pytest.fixture(scope="module")
-def runs(product):
+def runs(product, tmp_path_factory):
+    """``runs(ssp, h, importer)`` -> (time, signals) of that 20 s run, run once per session for every
+    xdist worker (kept as .npy arrays: the same floats)."""
     cache = {}
+
+    def make(ssp, h, importer, folder):
+        time, signals = RUNNERS[importer](product[ssp], h)
+        np.savez(folder / "run.npz", time=time, **signals)
+        return str(folder / "run.npz")
 
     def run(ssp, h, importer):
         key = (ssp, h, importer)
         if key not in cache:
             if ssp not in product:
                 pytest.skip(f"{ssp} not built (the native FMUs need a C compiler)")
-            cache[key] = RUNNERS[importer](product[ssp], h)
+            path = shared(tmp_path_factory, f"out-of-the-box-{ssp}-{h}-{importer}",
+                          lambda folder: make(ssp, h, importer, folder))
+            with np.load(path) as arrays:
+                cache[key] = arrays["time"], {s: arrays[s] for s in arrays.files if s != "time"}
         return cache[key]
     return run
 

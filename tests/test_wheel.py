@@ -23,6 +23,8 @@ from pathlib import Path
 
 import pytest
 
+from session_cache import shared_paths
+
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = {"ftlm", "ftlm_batch", "ftlm_cosim", "ssp", "ftlm_io", "ftlm_native", "ftlm_analysis", "fmu_src",
             "ftlm_plant", "ftlm_controller"}
@@ -52,15 +54,7 @@ def _source_files() -> list[str]:
     return sorted(files)
 
 
-@pytest.fixture(scope="module")
-def dist(tmp_path_factory):
-    """(sdist, wheel) built by ``python -m build`` from a copy of the working tree; the
-    build's output is kept beside them as build.log."""
-    import importlib.util
-
-    if importlib.util.find_spec("build") is None:
-        pytest.fail("the test extras include `build`: pip install -e '.[test]'")
-    base = tmp_path_factory.mktemp("release")
+def _build_release(base: Path) -> dict[str, Path]:
     src = base / "src"
     for rel in _source_files():
         (src / rel).parent.mkdir(parents=True, exist_ok=True)
@@ -71,7 +65,19 @@ def dist(tmp_path_factory):
     assert proc.returncode == 0, proc.stdout[-3000:] + proc.stderr[-3000:]
     (sdist,), (wheel,) = sorted(out.glob("*.tar.gz")), sorted(out.glob("*.whl"))
     (out / "build.log").write_text(proc.stdout + proc.stderr)
-    return sdist, wheel
+    return {"sdist": sdist, "wheel": wheel}
+
+
+@pytest.fixture(scope="module")
+def dist(tmp_path_factory):
+    """(sdist, wheel) built by ``python -m build`` from a copy of the working tree, once per session
+    for every xdist worker; the build's output is kept beside them as build.log."""
+    import importlib.util
+
+    if importlib.util.find_spec("build") is None:
+        pytest.fail("the test extras include `build`: pip install -e '.[test]'")
+    release = shared_paths(tmp_path_factory, "release", _build_release)
+    return release["sdist"], release["wheel"]
 
 
 class Venv:
