@@ -36,6 +36,7 @@ def _integer_probe_is_the_sets(cell) -> bool:
     return cell["probes"][key] == cell["expected"][key]
 
 
+@pytest.mark.long
 @pytest.mark.parametrize("set_name", [DEFAULT_SET, "tuned-virtual-rig"])
 def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
     ours = cells("FTLM_native", set_name, "ours")
@@ -68,6 +69,7 @@ def test_native_ssp_in_ours_libcosim_and_ecos(cells, set_name):
         assert ecos["same_outcome"] and 0.0 < ecos["max_difference"] < 0.1
 
 
+@pytest.mark.long
 def test_fmpy_applies_the_set_from_read_ssv_and_differs_by_its_clock_only(cells):
     c = cells("FTLM_native", "tuned-virtual-rig", "fmpy")
     assert c["status"] == "completes", c.get("error")
@@ -77,6 +79,7 @@ def test_fmpy_applies_the_set_from_read_ssv_and_differs_by_its_clock_only(cells)
     assert 0.0 <= cmp["max_difference"] < 1e-6
 
 
+@pytest.mark.long
 def test_pythonfmu_ssp_with_an_integer_carrying_set(cells):
     jacobi = cells("FTLM", "tuned-simulation", "ours-jacobi")
     assert jacobi["status"] == "completes" and _integer_probe_is_the_sets(jacobi)
@@ -84,6 +87,7 @@ def test_pythonfmu_ssp_with_an_integer_carrying_set(cells):
     assert lc == {"same_outcome": True, "max_difference": 0.0, "applied": True}
 
 
+@pytest.mark.long
 def test_fmi3_ssps_outside_our_master(cells):
     lc = cells("FTLM_native_fmi3", DEFAULT_SET, "libcosim")
     assert lc["status"] == "fails" and "Unable to create execution" in lc["error"]
@@ -96,6 +100,7 @@ def test_fmi3_ssps_outside_our_master(cells):
     # the command's cells; CI does not assert them until the native FMI 3.0 layer is fixed
 
 
+@pytest.mark.long
 def test_cofmupy_drops_the_integer_values(cells):
     if im.cofmupy_python() is None:
         pytest.skip("no Python with cofmupy 1.0.0: it pins fmpy 0.3.20, pythonfmu 0.6.3 and pythonfmu3 0.3.3, so it "
