@@ -17,9 +17,10 @@ and the end state (angles, deflections, torque) must be the same everywhere:
   the reference it samples differs from ours in the last bits; the loop is stable, so the
   difference stays that small.
 
-CI time: every importer at 1 ms, 2 ms in ours and fmpy only; the pythonfmu SSP in libcosim (the
-slowest cell) only for FTLM.ssp; Ecos on the native SSP (its master initialises differently:
-the same outcome, a small difference); CoFmuPy skips where no Python with it is found.
+CI time: every importer at 1 ms, 2 ms in ours and fmpy only; the pythonfmu SSPs in libcosim (the
+slowest cells) only at 1 ms, in CI's long step (pytest -m long); Ecos on the native SSP (its master
+initialises differently: the same outcome, a small difference); CoFmuPy skips where no Python with
+it is found.
 """
 from __future__ import annotations
 
@@ -116,7 +117,13 @@ def _end(run):
     return np.array([signals[s][-1] for s in STATE])
 
 
-@pytest.mark.parametrize("ssp, h", list(PLAN))
+# the rows where libcosim runs a pythonfmu SSP 20 s at 1 ms (the slowest cells: minutes each) are in
+# the long step; the native SSP's row, libcosim included, is in the suite
+LONG_ROWS = {("FTLM", 1e-3), ("FTLM_PSF", 1e-3)}
+
+
+@pytest.mark.parametrize("ssp, h", [pytest.param(*row, marks=[pytest.mark.long] if row in LONG_ROWS else [])
+                                    for row in PLAN])
 def test_the_default_runs_20_s_without_a_parameter_set_in_every_importer(runs, ssp, h):
     ends = {}
     for importer in PLAN[(ssp, h)]:

@@ -61,6 +61,7 @@ def test_the_paper_targets_under_both_couplings(coupling, h):
     assert max(settling) < 1.1
 
 
+@pytest.mark.long   # a cell of the importer matrix: libcosim runs the pythonfmu SSP 20 s at 1 ms
 def test_it_completes_20_s_in_libcosim_at_1_ms_without_touching_the_barrier(product):
     ssp = product["FTLM"]
     t, lc = run_libcosim(ssp, 20.0, None, signals=list(ANGLES) + LAW_F1 + ["controller.tau1"],

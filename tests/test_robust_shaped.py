@@ -69,6 +69,7 @@ def test_completes_20_s_under_jacobi_coupling_with_a_barrier_margin(product, h):
     assert min(margin) > 0.3, margin
 
 
+@pytest.mark.long   # a cell of the importer matrix: libcosim runs the pythonfmu SSP 20 s at 1 ms
 def test_libcosim_runs_the_variant_20_s_at_1_ms_bit_identical_to_jacobi(product):
     ssp = product["FTLM"]
     signals = list(ANGLES) + LAW_F1 + ["controller.tau1", "controller.tau2", "reference.theta1_ref"]
