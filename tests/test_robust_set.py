@@ -1,4 +1,4 @@
-"""robust-simulation (issue 14), FTLM.ssp's default binding until robust-shaped (tests/test_robust_shaped.py):
+"""robust-simulation, FTLM.ssp's default binding until robust-shaped (tests/test_robust_shaped.py):
 a loop that works in every importer, on the plain reference.
 
 It was tuned on other references (ftlm/studies/robust_tuning.py); here it is scored on the paper's

@@ -258,7 +258,7 @@ def test_settling_verdict_logic():
     assert "NOT every run" in verdict(over, 10.0, 0.5)[0]
 
 
-# -- experiment settings per run (issue 14) ------------------------------------------------------
+# -- experiment settings per run -----------------------------------------------------------------
 def test_coupling_and_step_size_can_be_swept(tmp_path):
     ssp = tmp_path / "x.ssp"
     ssp.write_bytes(b"model")

@@ -1,4 +1,4 @@
-"""The release artefacts work the way users install Python tools (issue 19).
+"""The release artefacts work the way users install Python tools.
 
 From a copy of the working tree (what git tracks plus new files it does not
 ignore) ``python -m build`` writes the sdist and, from the sdist, the wheel,
