@@ -17,9 +17,10 @@ and the end state (angles, deflections, torque) must be the same everywhere:
   the reference it samples differs from ours in the last bits; the loop is stable, so the
   difference stays that small.
 
-CI time: every importer at 1 ms, 2 ms in ours and fmpy only; the pythonfmu SSP in libcosim (the
-slowest cell) only for FTLM.ssp; Ecos on the native SSP (its master initialises differently:
-the same outcome, a small difference); CoFmuPy skips where no Python with it is found.
+CI time: every importer at 1 ms, 2 ms in ours and fmpy only; the pythonfmu SSPs in libcosim (the
+slowest cells) only at 1 ms, in CI's long step (pytest -m long); Ecos on the native SSP (its master
+initialises differently: the same outcome, a small difference); CoFmuPy skips where no Python with
+it is found.
 """
 from __future__ import annotations
 
@@ -28,6 +29,7 @@ import pytest
 
 from ftlm.studies import interop_matrix as im
 from ftlm.systems import DEFAULT_SET
+from session_cache import shared
 from test_interop_support import product  # noqa: F401
 
 STOP = 20.0
@@ -87,15 +89,25 @@ PLAN = {("FTLM", 1e-3): ("ours", "ours-jacobi", "fmpy", "libcosim"),
 
 
 @pytest.fixture(scope="module")
-def runs(product):
+def runs(product, tmp_path_factory):
+    """``runs(ssp, h, importer)`` -> (time, signals) of that 20 s run, run once per session for every
+    xdist worker (kept as .npy arrays: the same floats)."""
     cache = {}
+
+    def make(ssp, h, importer, folder):
+        time, signals = RUNNERS[importer](product[ssp], h)
+        np.savez(folder / "run.npz", time=time, **signals)
+        return str(folder / "run.npz")
 
     def run(ssp, h, importer):
         key = (ssp, h, importer)
         if key not in cache:
             if ssp not in product:
                 pytest.skip(f"{ssp} not built (the native FMUs need a C compiler)")
-            cache[key] = RUNNERS[importer](product[ssp], h)
+            path = shared(tmp_path_factory, f"out-of-the-box-{ssp}-{h}-{importer}",
+                          lambda folder: make(ssp, h, importer, folder))
+            with np.load(path) as arrays:
+                cache[key] = arrays["time"], {s: arrays[s] for s in arrays.files if s != "time"}
         return cache[key]
     return run
 
@@ -105,7 +117,13 @@ def _end(run):
     return np.array([signals[s][-1] for s in STATE])
 
 
-@pytest.mark.parametrize("ssp, h", list(PLAN))
+# the rows where libcosim runs a pythonfmu SSP 20 s at 1 ms (the slowest cells: minutes each) are in
+# the long step; the native SSP's row, libcosim included, is in the suite
+LONG_ROWS = {("FTLM", 1e-3), ("FTLM_PSF", 1e-3)}
+
+
+@pytest.mark.parametrize("ssp, h", [pytest.param(*row, marks=[pytest.mark.long] if row in LONG_ROWS else [])
+                                    for row in PLAN])
 def test_the_default_runs_20_s_without_a_parameter_set_in_every_importer(runs, ssp, h):
     ends = {}
     for importer in PLAN[(ssp, h)]:
