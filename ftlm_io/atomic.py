@@ -40,6 +40,7 @@ import os
 import secrets
 import stat
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -324,7 +325,14 @@ class RecordFile:
     ``partial``); :meth:`keep_partial`
     renames it to ``partial`` (a symbolic link there is replaced, not followed) when
     it holds at least one record after the header, else removes it.
+
+    The records reach the disk while they are written: every ``SYNC_BYTES`` an fdatasync runs on
+    a thread of its own (it waits for the disk, not the CPU), so the fsync that makes the file
+    durable before :meth:`commit` publishes it has only the tail left to write, instead of
+    holding the end of the run for the whole file.
     """
+
+    SYNC_BYTES = 4 << 20
 
     def __init__(self, path, inputs=(), what="output", partial=None):
         self.final = check_target(path, inputs, what)
@@ -344,6 +352,8 @@ class RecordFile:
         self.size = 0          # bytes of complete records on disk
         self.records = 0
         self.failed = ""
+        self._synced = 0       # bytes handed to the last background fdatasync
+        self._sync = None      # that fdatasync's thread
 
     def write(self, data: bytes, records: int = 1) -> None:
         try:
@@ -355,8 +365,19 @@ class RecordFile:
             raise FtlmError(self.failed) from None
         self.size += len(data)
         self.records += records
+        if self.size - self._synced >= self.SYNC_BYTES and not (self._sync and self._sync.is_alive()):
+            self._join_sync()
+            self._synced = self.size
+            self._sync = threading.Thread(target=_datasync, args=(self._fd,), name="ftlm-datasync", daemon=True)
+            self._sync.start()
+
+    def _join_sync(self):
+        if self._sync is not None:
+            self._sync.join()
+            self._sync = None
 
     def _close(self):
+        self._join_sync()   # the fd stays open until its fdatasync is done (never a reused number)
         if self._fd is not None:
             fd, self._fd = self._fd, None
             os.close(fd)
@@ -368,6 +389,7 @@ class RecordFile:
 
     def commit(self) -> Path:
         try:
+            self._join_sync()
             os.fsync(self._fd)
             self._close()
             os.replace(self.temporary, self.final)
@@ -402,6 +424,12 @@ class RecordFile:
         with contextlib.suppress(OSError):
             os.unlink(self.temporary)
         self._release()
+
+
+def _datasync(fd: int) -> None:
+    # only an early start of the commit's fsync: an error here is the commit's to report
+    with contextlib.suppress(OSError):
+        os.fdatasync(fd)
 
 
 class AppendFile:
