@@ -366,7 +366,6 @@ class RecordFile:
         self.size += len(data)
         self.records += records
         if self.size - self._synced >= self.SYNC_BYTES and not (self._sync and self._sync.is_alive()):
-            self._join_sync()
             self._synced = self.size
             self._sync = threading.Thread(target=_datasync, args=(self._fd,), name="ftlm-datasync", daemon=True)
             self._sync.start()
